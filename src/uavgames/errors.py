@@ -1,0 +1,69 @@
+"""Named errors raised by uavgames.
+
+Every error subclasses a built-in exception (mostly ``ValueError``) so that
+generic handlers keep working, and every message says what was wrong *and*
+what to change.  Nothing in uavgames returns NaN or a silently wrong answer
+instead of raising one of these.
+"""
+
+from __future__ import annotations
+
+
+class UavgamesError(Exception):
+    """Base class of all uavgames errors."""
+
+
+class ShapeError(UavgamesError, ValueError):
+    """An array has the wrong shape, or two arrays do not fit together."""
+
+
+class NotFiniteError(UavgamesError, ValueError):
+    """An input contains NaN or infinity."""
+
+
+class NotStabilizableError(UavgamesError, ValueError):
+    """(A, B) is not stabilizable, so no stabilizing feedback exists."""
+
+
+class NotDetectableError(UavgamesError, ValueError):
+    """(A, Q) is not detectable, so a Riccati solution need not be stabilizing."""
+
+
+class RiccatiError(UavgamesError, ValueError):
+    """A Riccati equation has no stabilizing (and, where required, PSD) solution,
+    or a solver returned one that fails its own checks."""
+
+
+class LyapunovError(UavgamesError, ValueError):
+    """A Lyapunov equation is singular or its solution fails its checks."""
+
+
+class NotStabilizingError(UavgamesError, ValueError):
+    """A gain that must stabilize the plant does not."""
+
+
+class ConvergenceError(UavgamesError, RuntimeError):
+    """An iteration did not converge within its iteration budget."""
+
+
+class NotPositiveDefiniteError(UavgamesError, ValueError):
+    """A matrix that must be symmetric positive (semi)definite is not."""
+
+
+class GraphError(UavgamesError, ValueError):
+    """A communication graph is malformed or violates an assumption
+    (e.g. Assumption 2: a spanning tree rooted at the leader)."""
+
+
+class SingularAttitudeError(UavgamesError, ValueError):
+    """A desired force cannot be realised by a thrust along body z with roll and
+    pitch in (-pi/2, pi/2) (seed eqs. 2.9-2.13)."""
+
+
+class RateError(UavgamesError, ValueError):
+    """Sample rates that do not fit together (e.g. a control period that is not a
+    whole multiple of the integration step)."""
+
+
+class ScenarioError(UavgamesError, ValueError):
+    """A scenario file or override is invalid; the message names the field."""
