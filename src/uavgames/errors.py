@@ -67,3 +67,8 @@ class RateError(UavgamesError, ValueError):
 
 class ScenarioError(UavgamesError, ValueError):
     """A scenario file or override is invalid; the message names the field."""
+
+
+class RankDeficientError(UavgamesError, ValueError):
+    """A matrix that must have full (row or column) rank does not, e.g. the
+    output matrix C passed to a right inverse C'(CC')^-1."""

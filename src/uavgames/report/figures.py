@@ -1,0 +1,169 @@
+"""Tracking figures of a simulation result (cf. the seed's Figs 4, 5, 9, 10).
+
+Figures are built with :class:`matplotlib.figure.Figure` and written with
+``Figure.savefig``; no pyplot state and no backend switching are involved,
+so this module is safe to import next to interactive pyplot code.
+"""
+
+from __future__ import annotations
+
+import os
+import pathlib
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from uavgames.models.layout import EULER, POS
+from uavgames.sim.result import SimResult
+
+__all__ = ["tracking_figures"]
+
+_DPI = 120
+
+
+def _colors(n: int) -> list:
+    from matplotlib import colormaps
+
+    if n <= 10:
+        cmap = colormaps["tab10"]
+        return [cmap(i) for i in range(n)]
+    cmap = colormaps["viridis"]
+    return [cmap(i / max(n - 1, 1)) for i in range(n)]
+
+
+def _title(fig: Figure, title: str, what: str) -> None:
+    fig.suptitle(f"{title} — {what}" if title else what)
+
+
+def _save(fig: Figure, path: pathlib.Path) -> pathlib.Path:
+    fig.savefig(path, dpi=_DPI)
+    fig.clear()
+    return path
+
+
+def _legend_handles(colors: list, with_desired: bool) -> tuple[list, list]:
+    from matplotlib.lines import Line2D
+
+    handles = [Line2D([], [], color=c, lw=1.5) for c in colors]
+    labels = [f"UAV {j + 1}" for j in range(len(colors))]
+    if with_desired:
+        handles.append(Line2D([], [], color="0.3", ls="--", lw=1.2))
+        labels.append("desired")
+    return handles, labels
+
+
+def tracking_figures(
+    result: SimResult,
+    out_dir: str | os.PathLike,
+    *,
+    prefix: str = "",
+    title: str = "",
+) -> list[pathlib.Path]:
+    """Write PNG tracking figures of a simulation result.
+
+    Parameters
+    ----------
+    result : SimResult
+        Simulation trajectory (K samples, N agents).
+    out_dir : str or os.PathLike
+        Output directory (created if missing).
+    prefix : str, optional
+        Prepended to each file name, e.g. ``"run1_"`` gives
+        ``run1_path3d.png``.
+    title : str, optional
+        Figure title prefix.
+
+    Returns
+    -------
+    list of pathlib.Path
+        The written files, in order: ``path3d.png`` (3-D path of each agent,
+        desired path dashed), ``position.png`` (x, y, z and desired vs time),
+        ``attitude.png`` (Euler angles and desired angles [deg] vs time) and
+        ``controls.png`` (torques tau_phi, tau_theta, tau_psi and thrust vs
+        time).
+
+    Notes
+    -----
+    Actual curves are solid, desired curves dashed in the same colour; each
+    agent is labelled ``"UAV 1"``, ``"UAV 2"``, ...  Non-finite samples
+    (diverged runs) are simply not drawn.
+    """
+    out = pathlib.Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    t = np.asarray(result.t, dtype=float)
+    states = np.asarray(result.states, dtype=float)
+    n = states.shape[1]
+    pos = states[:, :, POS]
+    eta_deg = np.degrees(states[:, :, EULER])
+    pos_ref = np.asarray(result.pos_ref, dtype=float)
+    eta_des_deg = np.degrees(np.asarray(result.euler_des, dtype=float))
+    torque = np.asarray(result.torque, dtype=float)
+    thrust = np.asarray(result.thrust, dtype=float)
+    colors = _colors(n)
+    paths: list[pathlib.Path] = []
+
+    # (a) 3-D path
+    fig = Figure(figsize=(7.0, 6.0), layout="constrained")
+    ax = fig.add_subplot(projection="3d")
+    for j in range(n):
+        ax.plot(pos[:, j, 0], pos[:, j, 1], pos[:, j, 2], color=colors[j], lw=1.5)
+        ax.plot(
+            pos_ref[:, j, 0], pos_ref[:, j, 1], pos_ref[:, j, 2],
+            color=colors[j], ls="--", lw=1.0, alpha=0.8,
+        )
+        if len(t):
+            ax.scatter(*pos[0, j], color=colors[j], marker="o", s=15)
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_zlabel("z [m]")
+    ax.legend(*_legend_handles(colors, True), loc="upper left", fontsize="small")
+    _title(fig, title, "3-D path")
+    paths.append(_save(fig, out / f"{prefix}path3d.png"))
+
+    # (b) position vs time
+    fig = Figure(figsize=(8.0, 7.0), layout="constrained")
+    axes = fig.subplots(3, 1, sharex=True)
+    for c, (axc, name) in enumerate(zip(axes, ("x", "y", "z"))):
+        for j in range(n):
+            axc.plot(t, pos[:, j, c], color=colors[j], lw=1.5)
+            axc.plot(t, pos_ref[:, j, c], color=colors[j], ls="--", lw=1.0)
+        axc.set_ylabel(f"{name} [m]")
+        axc.grid(True, alpha=0.3)
+    axes[-1].set_xlabel("time [s]")
+    axes[0].legend(*_legend_handles(colors, True), loc="best", fontsize="small", ncol=2)
+    _title(fig, title, "position")
+    paths.append(_save(fig, out / f"{prefix}position.png"))
+
+    # (c) attitude vs time
+    fig = Figure(figsize=(8.0, 7.0), layout="constrained")
+    axes = fig.subplots(3, 1, sharex=True)
+    for c, (axc, name) in enumerate(zip(axes, ("roll phi", "pitch theta", "yaw psi"))):
+        for j in range(n):
+            axc.plot(t, eta_deg[:, j, c], color=colors[j], lw=1.5)
+            axc.plot(t, eta_des_deg[:, j, c], color=colors[j], ls="--", lw=1.0)
+        axc.set_ylabel(f"{name} [deg]")
+        axc.grid(True, alpha=0.3)
+    axes[-1].set_xlabel("time [s]")
+    axes[0].legend(*_legend_handles(colors, True), loc="best", fontsize="small", ncol=2)
+    _title(fig, title, "Euler angles")
+    paths.append(_save(fig, out / f"{prefix}attitude.png"))
+
+    # (d) controls vs time
+    fig = Figure(figsize=(8.0, 8.0), layout="constrained")
+    axes = fig.subplots(4, 1, sharex=True)
+    labels = ("tau_phi [N m]", "tau_theta [N m]", "tau_psi [N m]")
+    for c in range(3):
+        for j in range(n):
+            axes[c].plot(t, torque[:, j, c], color=colors[j], lw=1.2)
+        axes[c].set_ylabel(labels[c])
+    for j in range(n):
+        axes[3].plot(t, thrust[:, j], color=colors[j], lw=1.2)
+    axes[3].set_ylabel("thrust mu [N]")
+    for axc in axes:
+        axc.grid(True, alpha=0.3)
+    axes[-1].set_xlabel("time [s]")
+    axes[0].legend(*_legend_handles(colors, False), loc="best", fontsize="small", ncol=2)
+    _title(fig, title, "control inputs")
+    paths.append(_save(fig, out / f"{prefix}controls.png"))
+
+    return paths

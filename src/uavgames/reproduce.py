@@ -1,0 +1,107 @@
+"""Rows of ``uavgames reproduce``: each seed claim, our number, an independent
+check, and a verdict that comes from the computation (never from the seed).
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+from typing import Callable
+
+import numpy as np
+
+from uavgames.control.backstepping import BacksteppingGains, error_matrix, lyapunov_rate_ideal, lyapunov_value
+from uavgames.io.scenario import load_scenario
+from uavgames.models.layout import VEL
+from uavgames.models.quadrotor import QuadrotorParams, rotor_wrench
+from uavgames.pipeline import simulate_scenario
+
+HOLDS, FAILS, DIFFERS = "holds", "fails", "differs"
+
+
+@dataclass
+class Row:
+    experiment: str
+    seed: str
+    ours: str
+    check: str
+    verdict: str
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+
+def row_error_matrix() -> Row:
+    gains = BacksteppingGains()
+    eig = np.linalg.eigvals(error_matrix(gains))
+    # independent: per-axis characteristic polynomial s^2 + (k1+k2) s + (1 + k1 k2)
+    roots = np.concatenate([np.roots([1.0, kd, kp]) for kd, kp in zip(gains.kd, gains.kp)])
+    same = np.allclose(np.sort_complex(eig), np.sort_complex(roots), atol=1e-10)
+    ok = same and np.max(eig.real) < 0
+    return Row("error dynamics J (2.33), K1=diag(2,2,3), K2=diag(1.5,1.5,3)", "J is Hurwitz",
+               f"max Re(eig J) = {np.max(eig.real):.4f}",
+               f"roots of s^2+(k1+k2)s+(1+k1k2) per axis {'match' if same else 'DIFFER'}",
+               HOLDS if ok else FAILS)
+
+
+def row_hover() -> Row:
+    p = QuadrotorParams()
+    mu, tau = rotor_wrench(p, np.full(4, p.omega_hover))
+    ok = abs(mu - p.weight) <= 1e-12 * p.weight and np.max(np.abs(tau)) <= 1e-15
+    return Row("hover rotor speed (2.17), thrust (2.20)", "Omega_h = sqrt(m g / 4k)",
+               f"Omega_h = {p.omega_hover:.2f} rad/s, mu = {mu:.6f} N",
+               f"m g = {p.weight:.6f} N, |tau| = {np.max(np.abs(tau)):.1e}", HOLDS if ok else FAILS)
+
+
+def _row_tracking(name: str, figure: str, progress=None) -> Row:
+    scn = load_scenario(name)
+    res, _ = simulate_scenario(scn, progress=progress)
+    m = res.metrics
+    finished = res.exit_reason.value == "finished"
+    at_end = m.get("position_error_at_trajectory_end_m", float("nan"))
+    final = m["final_position_error_m"]
+    shrinking = finished and final < at_end
+    ok = finished and shrinking
+    return Row(f"{name} ({figure})",
+               "tracking error bounded; goes to zero once the path ends (2.5.1)",
+               f"max {m['max_position_error_m']:.3f} m, rms {m['rms_position_error_m']:.3f} m, "
+               f"at path end {at_end:.4f} m, final {final:.5f} m",
+               f"exit {res.exit_reason.value}; hover thrust {m['hover_thrust_N']:.4f} N vs m g "
+               f"{m['weight_N']:.4f} N", HOLDS if ok else FAILS)
+
+
+def row_lyapunov(progress=None) -> Row:
+    """Theorem 1 with Assumption 1 taken literally (F = F_d): V of (2.28) must decrease."""
+    scn = load_scenario("single-circle", ["sim.inner_loop=ideal", "initial.position=[0.6, -0.4, 0.5]",
+                                          "sim.t_final=30", "sim.dt=0.001", "sim.control_dt=0.001"])
+    res, b = simulate_scenario(scn, progress=progress)
+    e_p = res.position_error[:, 0]
+    e_v = res.vel_ref[:, 0] - res.states[:, 0, VEL]
+    V = lyapunov_value(e_p, e_v, b.gains)
+    Vdot_pred = lyapunov_rate_ideal(e_p, e_v, b.gains)
+    # ignore samples where the reference velocity jumps (10 s, 15 s, path end): V is not differentiable there
+    t = res.t
+    jumps = np.array([10.0, 15.0, b.trajectory.t_end])
+    smooth = np.min(np.abs(t[:-1, None] - jumps[None, :]), axis=1) > 2 * res.control_dt
+    dV = np.diff(V) / np.diff(t)
+    worst = float(np.max(dV[smooth]))
+    ok = worst < 0 and res.exit_reason.value == "finished"
+    return Row("Lyapunov function (2.28) under Assumption 1 (F = F_d)", "V' = -x1'K1x1 - x2~'K2x2~ < 0 (2.32)",
+               f"max simulated dV/dt = {worst:.3e} (away from reference jumps)",
+               f"max predicted V' = {float(np.max(Vdot_pred[:-1][smooth])):.3e}", HOLDS if ok else FAILS)
+
+
+EXPERIMENTS: dict[str, Callable[..., Row]] = {
+    "error-matrix": lambda progress=None: row_error_matrix(),
+    "hover": lambda progress=None: row_hover(),
+    "lyapunov-ideal": row_lyapunov,
+    "single-circle": lambda progress=None: _row_tracking("single-circle", "Fig. 10", progress),
+    "single-figure8": lambda progress=None: _row_tracking("single-figure8", "Fig. 9", progress),
+}
+
+
+def run_rows(only: list[str] | None = None, progress=None) -> list[Row]:
+    names = list(EXPERIMENTS) if not only else only
+    unknown = [n for n in names if n not in EXPERIMENTS]
+    if unknown:
+        raise KeyError(f"unknown experiment(s) {unknown}; choose from {list(EXPERIMENTS)}")
+    return [EXPERIMENTS[n](progress=progress) for n in names]

@@ -1,0 +1,51 @@
+"""Scalar metrics computed from a :class:`~uavgames.sim.result.SimResult`."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from uavgames.sim.result import SimResult
+
+
+def tracking_metrics(result: SimResult, *, t_traj_end: float | None = None, weight: float | None = None,
+                     hover_window: float = 2.0) -> dict[str, float]:
+    """Tracking metrics of a run (worst agent where there are several).
+
+    Parameters
+    ----------
+    result : SimResult
+    t_traj_end : float, optional
+        Time at which the reference stops moving (e.g. ``SeedPath.t_end``); adds
+        ``position_error_at_trajectory_end_m``.
+    weight : float, optional
+        m g [N]; adds ``weight_N`` for comparison with ``hover_thrust_N``.
+    hover_window : float
+        ``hover_thrust_N`` is the mean applied thrust over the last
+        ``hover_window`` seconds of the run (the vehicle hovers at the end
+        point there in the seed scenarios).
+
+    Returns
+    -------
+    dict
+        ``rms_position_error_m`` (RMS over time of the Euclidean error),
+        ``max_position_error_m``, ``final_position_error_m``,
+        ``hover_thrust_N``, ``max_tilt_deg``, ``t_end_s``, and the optional keys.
+    """
+    err = np.linalg.norm(result.position_error, axis=-1)  # (K, N)
+    t = result.t
+    out = {
+        "rms_position_error_m": float(np.max(np.sqrt(np.mean(err**2, axis=0)))),
+        "max_position_error_m": float(np.max(err)),
+        "final_position_error_m": float(np.max(err[-1])),
+        "t_end_s": float(t[-1]),
+    }
+    window = t >= t[-1] - hover_window
+    out["hover_thrust_N"] = float(np.mean(result.thrust[window]))
+    tilt = np.maximum(np.abs(result.euler[..., 0]), np.abs(result.euler[..., 1]))
+    out["max_tilt_deg"] = float(np.degrees(np.max(tilt)))
+    if weight is not None:
+        out["weight_N"] = float(weight)
+    if t_traj_end is not None and t[-1] >= t_traj_end:
+        k = int(np.searchsorted(t, t_traj_end))
+        out["position_error_at_trajectory_end_m"] = float(np.max(err[k]))
+    return out
