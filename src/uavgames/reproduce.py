@@ -82,12 +82,15 @@ def row_lyapunov(progress=None) -> Row:
     t = res.t
     jumps = np.array([10.0, 15.0, b.trajectory.t_end])
     smooth = np.min(np.abs(t[:-1, None] - jumps[None, :]), axis=1) > 2 * res.control_dt
+    live = V[:-1] > 1e-6 * V[0]  # below that dV is floating-point round-off
+    use = smooth & live
     dV = np.diff(V) / np.diff(t)
-    worst = float(np.max(dV[smooth]))
+    worst = float(np.max(dV[use]))
     ok = worst < 0 and res.exit_reason.value == "finished"
     return Row("Lyapunov function (2.28) under Assumption 1 (F = F_d)", "V' = -x1'K1x1 - x2~'K2x2~ < 0 (2.32)",
-               f"max simulated dV/dt = {worst:.3e} (away from reference jumps)",
-               f"max predicted V' = {float(np.max(Vdot_pred[:-1][smooth])):.3e}", HOLDS if ok else FAILS)
+               f"max simulated dV/dt = {worst:.3e} over {int(use.sum())} samples (away from reference "
+               "jumps, V > 1e-6 V(0))",
+               f"max predicted V' there = {float(np.max(Vdot_pred[:-1][use])):.3e}", HOLDS if ok else FAILS)
 
 
 EXPERIMENTS: dict[str, Callable[..., Row]] = {
