@@ -93,10 +93,42 @@ def row_lyapunov(progress=None) -> Row:
                f"max predicted V' there = {float(np.max(Vdot_pred[:-1][use])):.3e}", HOLDS if ok else FAILS)
 
 
+def row_step_region(progress=None) -> Row:
+    """Theorem 1 claims global asymptotic stability (under Assumption 1).  Probe
+    horizontal set-point steps with the real inner loop and with F = F_d, all
+    steps as independent agents of one batched run (stop_on='all')."""
+    from uavgames.control.attitude import AttitudePID
+    from uavgames.control.trajectory import Hover
+    from uavgames.sim.quadsim import OffsetReference, SimConfig, simulate
+
+    steps = np.round(np.arange(0.25, 4.01, 0.25), 2)
+    x0 = np.zeros((steps.size, 12))
+    x0[:, 2] = 1.0
+    x0[:, 0] = -steps
+    ref = OffsetReference(Hover((0.0, 0.0, 1.0)), np.zeros((steps.size, 3)))
+    p, g = QuadrotorParams(), BacksteppingGains()
+    out = {}
+    for loop in ("pid", "ideal"):
+        res = simulate(p, g, AttitudePID(), ref, x0, SimConfig(t_final=20.0, inner_loop=loop, stop_on="all"))
+        err = np.linalg.norm(res.position_error[-1], axis=-1)
+        out[loop] = (res.agent_exit == "finished") & (err < 1e-2 * steps)
+    ok_pid, ok_ideal = out["pid"], out["ideal"]
+    largest = float(steps[ok_pid].max()) if ok_pid.any() else 0.0
+    first_fail = float(steps[~ok_pid].min()) if (~ok_pid).any() else float("nan")
+    verdict = HOLDS if ok_pid.all() else DIFFERS
+    return Row("Theorem 1 'globally asymptotically stable': horizontal set-point steps, Table-1 PID inner loop",
+               "origin globally asymptotically stable (under Assumption 1)",
+               f"converge up to {largest:.2f} m; from {first_fail:.2f} m the run ends with f_zd <= 0 "
+               f"(steps {steps.min():.2f}-{steps.max():.2f} m)",
+               f"with F = F_d (Assumption 1 exact): {int(ok_ideal.sum())}/{steps.size} steps converge",
+               verdict)
+
+
 EXPERIMENTS: dict[str, Callable[..., Row]] = {
     "error-matrix": lambda progress=None: row_error_matrix(),
     "hover": lambda progress=None: row_hover(),
     "lyapunov-ideal": row_lyapunov,
+    "step-region": row_step_region,
     "single-circle": lambda progress=None: _row_tracking("single-circle", "Fig. 10", progress),
     "single-figure8": lambda progress=None: _row_tracking("single-figure8", "Fig. 9", progress),
 }

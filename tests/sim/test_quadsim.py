@@ -112,3 +112,45 @@ def test_progress_reaches_one():
     x0[0, 2] = 1.0
     simulate(P, G, PID, ref, x0, SimConfig(t_final=0.5), progress=seen.append)
     assert seen[-1] == 1.0 and all(0 <= s <= 1 for s in seen) and len(seen) > 10
+
+
+def _step_batch(steps):
+    x0 = np.zeros((len(steps), 12))
+    x0[:, 2] = 1.0
+    x0[:, 0] = -np.asarray(steps)
+    return x0, OffsetReference(Hover(), np.zeros((len(steps), 3)))
+
+
+def test_stop_on_all_keeps_independent_agents_running():
+    """Monte-Carlo mode: agents that fail are frozen, the others finish, and the
+    survivors' trajectories equal what they do alone."""
+    steps = [0.5, 3.0, 1.0]  # a 3 m set-point step ends with f_zd <= 0 (seed-notes N13)
+    x0, ref = _step_batch(steps)
+    cfg = SimConfig(t_final=4.0, stop_on="all")
+    res = simulate(P, G, PID, ref, x0, cfg)
+    assert list(res.agent_exit) == ["finished", "singular-attitude", "finished"]
+    assert res.exit_reason is ExitReason.SINGULAR_ATTITUDE and "1 of 3 agent(s)" in res.message
+    assert res.t[-1] == pytest.approx(4.0)
+    assert res.agent_t_end[1] < 0.5 and res.agent_t_end[0] == pytest.approx(4.0)
+    frozen = res.t > res.agent_t_end[1] + 1e-9
+    assert np.all(res.states[frozen, 1] == res.states[frozen][0, 1])
+    alone, _ = _step_batch([1.0])
+    solo = simulate(P, G, PID, OffsetReference(Hover(), np.zeros((1, 3))), alone, SimConfig(t_final=4.0))
+    np.testing.assert_allclose(res.states[:, 2], solo.states[:, 0], atol=1e-12)
+    for name in ("states", "thrust", "torque", "rotor_speed", "euler_des"):
+        assert np.all(np.isfinite(getattr(res, name))), name
+    # default: one failing agent stops the whole system; the others are marked 'stopped'
+    res_any = simulate(P, G, PID, ref, x0, SimConfig(t_final=4.0))
+    assert list(res_any.agent_exit) == ["stopped", "singular-attitude", "stopped"]
+    assert res_any.t[-1] < 0.5
+
+
+def test_stop_on_all_per_agent_divergence():
+    x0 = np.zeros((2, 12))
+    x0[:, 2] = 1.0
+    x0[1, 0] = 0.01
+    gains = BacksteppingGains(K1=(20, 20, 3), K2=(20, 20, 3))
+    cfg = SimConfig(t_final=3.0, dt=0.1, control_dt=0.1, inner_loop="ideal", position_bound=10.0, stop_on="all")
+    res = simulate(P, gains, PID, OffsetReference(Hover(), np.zeros((2, 3))), x0, cfg)
+    assert list(res.agent_exit) == ["finished", "diverged"]
+    assert res.t[-1] == pytest.approx(3.0)

@@ -11,6 +11,9 @@ def tracking_metrics(result: SimResult, *, t_traj_end: float | None = None, weig
                      hover_window: float = 2.0) -> dict[str, float]:
     """Tracking metrics of a run (worst agent where there are several).
 
+    Only each agent's own samples count (``result.valid``): an agent frozen
+    after failing under ``stop_on='all'`` does not contribute its frozen tail.
+
     Parameters
     ----------
     result : SimResult
@@ -29,20 +32,30 @@ def tracking_metrics(result: SimResult, *, t_traj_end: float | None = None, weig
     dict
         ``rms_position_error_m`` (RMS over time of the Euclidean error),
         ``max_position_error_m``, ``final_position_error_m``,
-        ``hover_thrust_N``, ``max_tilt_deg``, ``t_end_s``, and the optional keys.
+        ``hover_thrust_N`` (finished agents, omitted if none has samples in the
+        window), ``max_tilt_deg``, ``t_end_s``, ``n_agents``, ``n_finished``, and
+        the optional keys.
     """
     err = np.linalg.norm(result.position_error, axis=-1)  # (K, N)
     t = result.t
+    valid = result.valid  # samples of each agent's own run (frozen agents excluded)
+    n_valid = np.maximum(valid.sum(axis=0), 1)
+    last = n_valid - 1
+    cols = np.arange(err.shape[1])
+    finished = result.agent_exit == "finished"
     out = {
-        "rms_position_error_m": float(np.max(np.sqrt(np.mean(err**2, axis=0)))),
-        "max_position_error_m": float(np.max(err)),
-        "final_position_error_m": float(np.max(err[-1])),
+        "rms_position_error_m": float(np.max(np.sqrt(np.sum(np.where(valid, err**2, 0.0), axis=0) / n_valid))),
+        "max_position_error_m": float(np.max(np.where(valid, err, 0.0))),
+        "final_position_error_m": float(np.max(err[last, cols])),
         "t_end_s": float(t[-1]),
+        "n_agents": int(err.shape[1]),
+        "n_finished": int(np.sum(finished)),
     }
-    window = t >= t[-1] - hover_window
-    out["hover_thrust_N"] = float(np.mean(result.thrust[window]))
+    window = (t >= t[-1] - hover_window)[:, None] & valid & (finished if finished.any() else True)
+    if window.any():  # omitted (not NaN) when no agent has samples in the window
+        out["hover_thrust_N"] = float(np.mean(result.thrust[window]))
     tilt = np.maximum(np.abs(result.euler[..., 0]), np.abs(result.euler[..., 1]))
-    out["max_tilt_deg"] = float(np.degrees(np.max(tilt)))
+    out["max_tilt_deg"] = float(np.degrees(np.max(np.where(valid, tilt, 0.0))))
     if weight is not None:
         out["weight_N"] = float(weight)
     if t_traj_end is not None and t[-1] >= t_traj_end:

@@ -106,6 +106,12 @@ class SimConfig:
     attitude_limit : float
         |roll| or |pitch| at or beyond this ends the run as ``singular-attitude``
         (the Euler kinematics (2.1) are singular at |theta| = pi/2).
+    stop_on : {"any", "all"}
+        ``"any"``: the agents are one system and the run stops when any agent
+        fails (formations).  ``"all"``: agents are independent copies (Monte
+        Carlo, sweeps): a failed agent is frozen at its last state with its
+        last commands held, the others run on, and ``SimResult.agent_exit``
+        tells each one's fate.
     """
 
     t_final: float = 40.0
@@ -117,6 +123,7 @@ class SimConfig:
     velocity_bound: float = 1e3
     rate_bound: float = 1e3
     attitude_limit: float = float(np.pi / 2 - 1e-3)
+    stop_on: str = "any"
 
     def __post_init__(self) -> None:
         for name in ("t_final", "dt", "control_dt"):
@@ -138,6 +145,8 @@ class SimConfig:
             )
         if self.integrator not in INTEGRATORS:
             raise ValueError(f"integrator must be one of {sorted(INTEGRATORS)}, got {self.integrator!r}")
+        if self.stop_on not in ("any", "all"):
+            raise ValueError(f"stop_on must be 'any' or 'all', got {self.stop_on!r}")
         if self.inner_loop not in ("pid", "ideal"):
             raise ValueError(f"inner_loop must be 'pid' or 'ideal', got {self.inner_loop!r}")
 
@@ -227,14 +236,29 @@ def _run(
     buf = _Buffers.allocate(n + 1, batch)
     att = AttitudeState.zeros(batch)
     Tc, dt, ns = cfg.control_dt, cfg.dt, cfg.substeps
+    independent = cfg.stop_on == "all"
+    alive = np.ones(batch, dtype=bool)
+    agent_exit = np.full(batch, ExitReason.FINISHED.value, dtype=object)
+    agent_t_end = np.full(batch, float(n * Tc))
     exit_reason, message = ExitReason.FINISHED, f"reached t_final = {cfg.t_final} s"
+    first_failure: tuple[ExitReason, str] | None = None
     report_every = max(1, n // 100)
     k_last = n
     bounds = _state_bounds(cfg)
+    hover_force = np.array([0.0, 0.0, params.weight])
     times = np.arange(n + 1) * Tc
     sampled = None
     if hasattr(reference, "sample"):  # whole reference at once: one vectorised call
         sampled = reference.sample(times)
+
+    def retire(mask, reason: ExitReason, why: str, t_end: float) -> None:
+        nonlocal first_failure
+        agent_exit[mask] = reason.value
+        agent_t_end[mask] = t_end
+        alive[mask] = False
+        if first_failure is None:
+            first_failure = (reason, why)
+
     for k in range(n + 1):
         t = times[k]
         if sampled is not None:
@@ -249,22 +273,27 @@ def _run(
         buf.t[k] = t
         buf.states[k] = x
         buf.pos_ref[k], buf.vel_ref[k], buf.force_des[k] = pos_d, vel_d, f_d
-        ok = feasible_force(f_d, params)
-        if not np.all(ok):
-            agents = np.flatnonzero(~np.atleast_1d(ok)).tolist()
+        infeasible = alive & ~feasible_force(f_d, params)
+        if np.any(infeasible):
             if k == 0:
                 desired_attitude(f_d, yaw_d, params)  # raises SingularAttitudeError with details
-            exit_reason = ExitReason.SINGULAR_ATTITUDE
-            message = (f"desired force of agent(s) {agents} has f_zd <= 0 at t = {t:.4g} s "
-                       "(no attitude realises it, seed 2.10-2.12); the run stops at the last "
-                       "feasible sample")
-            k_last = k - 1
-            break
+            agents = np.flatnonzero(np.atleast_1d(infeasible)).tolist()
+            why = (f"desired force of agent(s) {agents} has f_zd <= 0 at t = {t:.4g} s "
+                   "(no attitude realises it, seed 2.10-2.12)")
+            if not independent:
+                exit_reason, message = ExitReason.SINGULAR_ATTITUDE, why + "; the run stops at the last feasible sample"
+                agent_exit[infeasible] = ExitReason.SINGULAR_ATTITUDE.value
+                k_last = k - 1
+                break
+            retire(infeasible, ExitReason.SINGULAR_ATTITUDE, why, float(times[k - 1]))
+        if not np.all(alive):  # retired agents: a harmless stand-in command, discarded below
+            f_d = np.where(alive[..., None], f_d, hover_force)
         eta_d, mu_d, wdot_d = desired_attitude(f_d, yaw_d, params)  # (2.10)-(2.13)
-        buf.euler_des[k] = eta_d
         if cfg.inner_loop == "ideal":
-            x[..., EULER] = eta_d
-            x[..., OMEGA] = 0.0
+            x_cmd = x.copy()
+            x_cmd[..., EULER] = eta_d
+            x_cmd[..., OMEGA] = 0.0
+            x = np.where(alive[..., None], x_cmd, x)
             buf.states[k] = x
             mu, tau = mu_d, np.zeros(batch + (3,))
             # rotor speeds that give mu_d with zero torque (2.19)-(2.20)
@@ -274,36 +303,68 @@ def _run(
                 att, x[..., EULER], x[..., OMEGA], eta_d, wdot_d, params, pid, Tc
             )  # (2.14)-(2.18)
             mu, tau = rotor_wrench(params, rotor)  # (2.19)-(2.20)
+        buf.euler_des[k] = eta_d
         buf.thrust[k], buf.torque[k], buf.rotor_speed[k] = mu, tau, rotor
+        if not np.all(alive):
+            if k == 0 or not np.any(alive):
+                k_last = k if np.any(alive) else max(k - 1, 0)
+                break
+            for name in ("force_des", "euler_des", "thrust", "torque", "rotor_speed"):
+                arr = getattr(buf, name)
+                dead = ~alive if arr.ndim == 1 + len(batch) else (~alive)[..., None]
+                arr[k] = np.where(dead, arr[k - 1], arr[k])  # retired agents: last commands held
         if k == n:
             break
 
         def f(xx, mu=mu, tau=tau):
             return plant(xx, mu, tau, params)
 
+        x_prev = x
         for _ in range(ns):
             x = step(f, x, dt)
-        reason = None
-        if not np.all(np.abs(x) <= bounds):  # also False for NaN
-            reason, why = _bad_state(x, cfg)
-        if reason is not None:
-            exit_reason, message = reason, f"{why} at t = {(k + 1) * Tc:.4g} s"
-            # keep the offending state as the last sample so the user sees it
-            buf.t[k + 1] = (k + 1) * Tc
-            buf.states[k + 1] = x
-            for name in ("pos_ref", "vel_ref", "force_des", "euler_des", "thrust", "torque", "rotor_speed"):
-                getattr(buf, name)[k + 1] = getattr(buf, name)[k]  # commands held (ZOH)
-            k_last = k + 1
-            break
+        if not np.all(alive):
+            x = np.where(alive[..., None], x, x_prev)  # retired agents stay frozen
+        out_of_bounds = alive & ~np.all(np.abs(x) <= bounds, axis=-1)  # also True for NaN
+        if np.any(out_of_bounds):
+            t_next = (k + 1) * Tc
+            if not independent:
+                reason, why = _bad_state(x, cfg)
+                exit_reason, message = reason, f"{why} at t = {t_next:.4g} s"
+                # keep the offending state as the last sample so the user sees it
+                buf.t[k + 1] = t_next
+                buf.states[k + 1] = x
+                for name in ("pos_ref", "vel_ref", "force_des", "euler_des", "thrust", "torque", "rotor_speed"):
+                    getattr(buf, name)[k + 1] = getattr(buf, name)[k]  # commands held (ZOH)
+                agent_exit[out_of_bounds] = reason.value
+                agent_t_end[out_of_bounds] = t_next
+                k_last = k + 1
+                break
+            for i in np.flatnonzero(np.atleast_1d(out_of_bounds)):
+                idx = (i,) if batch else ()
+                reason, why = _bad_state(x[idx], cfg)
+                mask = np.zeros(batch, dtype=bool)
+                mask[idx] = True
+                retire(mask, reason, f"agent {i}: {why} at t = {t_next:.4g} s", t_next)
         if progress is not None and k % report_every == 0:
             progress(k / n)
     if progress is not None:
         progress(1.0)
+    if not independent and exit_reason is not ExitReason.FINISHED:
+        t_stop = float(times[max(k_last, 0)])
+        stopped = (agent_exit == ExitReason.FINISHED.value)
+        agent_exit[stopped] = ExitReason.STOPPED.value
+        agent_t_end[...] = np.minimum(agent_t_end, t_stop)
+    if independent and first_failure is not None:
+        n_failed = int(np.sum(agent_exit != ExitReason.FINISHED.value))
+        exit_reason = first_failure[0]
+        message = (f"{n_failed} of {max(1, int(np.size(alive)))} agent(s) ended early; first: {first_failure[1]}; "
+                   "the others ran on (stop_on='all')")
     out = buf.truncate(k_last + 1)
     return SimResult(
         t=out.t, states=out.states, pos_ref=out.pos_ref, vel_ref=out.vel_ref, force_des=out.force_des,
         euler_des=out.euler_des, thrust=out.thrust, torque=out.torque, rotor_speed=out.rotor_speed,
         exit_reason=exit_reason, message=message, dt=cfg.dt, control_dt=cfg.control_dt,
+        agent_exit=np.atleast_1d(agent_exit).astype(str), agent_t_end=np.atleast_1d(agent_t_end),
     )
 
 
@@ -392,4 +453,6 @@ def simulate_per_agent(
         force_des=stack("force_des"), euler_des=stack("euler_des"), thrust=stack("thrust"),
         torque=stack("torque"), rotor_speed=stack("rotor_speed"), exit_reason=worst.exit_reason,
         message=worst.message, dt=cfg.dt, control_dt=cfg.control_dt,
+        agent_exit=np.concatenate([r.agent_exit for r in runs]),
+        agent_t_end=np.concatenate([r.agent_t_end for r in runs]),
     )

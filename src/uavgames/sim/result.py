@@ -16,6 +16,7 @@ class ExitReason(str, Enum):
     FINISHED = "finished"  #: reached the requested final time
     DIVERGED = "diverged"  #: a state left the finite/bounded region
     SINGULAR_ATTITUDE = "singular-attitude"  #: |roll| or |pitch| reached pi/2, or f_zd <= 0
+    STOPPED = "stopped"  #: (per agent) halted because another agent of the same system failed
 
 
 @dataclass
@@ -50,6 +51,11 @@ class SimResult:
         Human-readable detail of the exit reason (which agent, which time).
     metrics : dict
         Scalar summary values (see :func:`uavgames.sim.metrics.tracking_metrics`).
+    agent_exit : (N,) array of str
+        Each agent's :class:`ExitReason` value.
+    agent_t_end : (N,) array
+        Time of each agent's last valid sample [s]; samples after it (a frozen
+        agent under ``stop_on='all'``) are not part of its trajectory.
     dt, control_dt : float
         Integration step and control period [s].
     """
@@ -68,6 +74,21 @@ class SimResult:
     dt: float
     control_dt: float
     metrics: dict = field(default_factory=dict)
+    agent_exit: np.ndarray | None = None
+    agent_t_end: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        n = self.states.shape[1]
+        if self.agent_exit is None:
+            self.agent_exit = np.full(n, self.exit_reason.value if self.exit_reason is not ExitReason.FINISHED
+                                      else ExitReason.FINISHED.value)
+        if self.agent_t_end is None:
+            self.agent_t_end = np.full(n, float(self.t[-1]))
+
+    @property
+    def valid(self) -> np.ndarray:
+        """(K, N) mask of samples that belong to each agent's own run."""
+        return self.t[:, None] <= self.agent_t_end[None, :] + 1e-12
 
     @property
     def n_agents(self) -> int:
