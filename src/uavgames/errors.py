@@ -72,3 +72,7 @@ class ScenarioError(UavgamesError, ValueError):
 class RankDeficientError(UavgamesError, ValueError):
     """A matrix that must have full (row or column) rank does not, e.g. the
     output matrix C passed to a right inverse C'(CC')^-1."""
+
+
+class DelayError(UavgamesError, ValueError):
+    """A time delay is negative, NaN or infinite (delays must be finite and >= 0)."""

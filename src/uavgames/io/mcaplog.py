@@ -149,7 +149,7 @@ SUMMARY_SCHEMA: dict = {
         "scenario": {"type": "string"},
         "exit_reason": {"type": "string"},
         "message": {"type": "string"},
-        "metrics": {"type": "object", "additionalProperties": _NUM},
+        "metrics": {"type": "object", "additionalProperties": {"anyOf": [_NUM, {"type": "array", "items": _NUM}]}},
     },
 }
 
@@ -193,14 +193,18 @@ def _tolist(a: np.ndarray) -> list:
     return obj.tolist()
 
 
-def _metrics(metrics: dict) -> dict[str, float | None]:
-    out: dict[str, float | None] = {}
-    for k, v in metrics.items():
+def _metrics(metrics: dict) -> dict[str, float | None | list]:
+    """Floats (or lists of floats, e.g. per-follower values); non-finite -> null."""
+    def one(k, v):
         try:
             f = float(v)
         except (TypeError, ValueError) as exc:
-            raise TypeError(f"metric {k!r} is not a float: {v!r}") from exc
-        out[str(k)] = f if math.isfinite(f) else None
+            raise TypeError(f"metric {k!r} is not a float or a list of floats: {v!r}") from exc
+        return f if math.isfinite(f) else None
+
+    out: dict[str, float | None | list] = {}
+    for k, v in metrics.items():
+        out[str(k)] = [one(k, x) for x in v] if isinstance(v, (list, tuple, np.ndarray)) else one(k, v)
     return out
 
 

@@ -123,6 +123,97 @@ class Scenario(_Model):
         return v
 
 
+class GraphConfig(_Model):
+    """Follower adjacency ``a_ij`` (i listens to j) and pinning gains ``g_i``."""
+
+    adjacency: list[list[NonNegFloat]]
+    pinning: list[NonNegFloat]
+
+
+class DelayConfig(_Model):
+    """Link delays (see :class:`~uavgames.formation.links.DelaySpec`)."""
+
+    kind: Literal["constant", "per-link", "sinusoid"] = "constant"
+    tau: NonNegFloat = 0.0
+    per_link: list[list[NonNegFloat]] | None = None
+    leader: list[NonNegFloat] | None = None
+    amplitude: NonNegFloat = 0.0
+    period: PosFloat = 1.0
+
+
+class LossConfig(_Model):
+    """Packet loss (see :class:`~uavgames.formation.links.LossSpec`)."""
+
+    kind: Literal["none", "bernoulli", "gilbert-elliott"] = "none"
+    p: Annotated[float, Field(ge=0, le=1, allow_inf_nan=False)] = 0.0
+    p_gb: Annotated[float, Field(ge=0, le=1, allow_inf_nan=False)] = 0.0
+    p_bg: Annotated[float, Field(ge=0, le=1, allow_inf_nan=False)] = 1.0
+    loss_good: Annotated[float, Field(ge=0, le=1, allow_inf_nan=False)] = 0.0
+    loss_bad: Annotated[float, Field(ge=0, le=1, allow_inf_nan=False)] = 1.0
+
+
+class LinksConfig(_Model):
+    """Communication model of the physical (per-link) formation simulation."""
+
+    delay: DelayConfig = DelayConfig()
+    loss: LossConfig = LossConfig()
+    packet_period: PosFloat | None = None
+    leader_accel: Literal["all", "pinned", "none"] = "all"
+    seed: Annotated[int, Field(ge=0)] = 0
+
+
+class SeedFormConfig(_Model):
+    """Also simulate the seed's linear error equation (2.48) or (2.52) with delay ``tau``."""
+
+    enabled: bool = False
+    form: Literal["retarded", "distributed"] = "retarded"
+    beta: FiniteFloat = 1.0
+    tau: NonNegFloat = 0.0
+    t_final: PosFloat = 60.0
+
+
+class FormationInitial(_Model):
+    """Leader start and each follower's initial position error w.r.t. its slot."""
+
+    leader_position: Vec3 = (0.0, 0.0, 1.0)
+    follower_error: list[Vec3] | None = None
+
+
+class FormationScenario(_Model):
+    """Leader-follower formation over a digraph (seed section 2.3-2.5, Figs 6-8, 12-15)."""
+
+    name: str
+    description: str = ""
+    seed_figure: str = ""
+    kind: Literal["formation"]
+    vehicle: VehicleConfig = VehicleConfig()
+    gains: GainsConfig = GainsConfig()
+    leader: TrajectoryConfig = TrajectoryConfig()
+    graph: GraphConfig
+    offsets: list[Vec3] | list[FiniteFloat]
+    initial: FormationInitial = FormationInitial()
+    links: LinksConfig = LinksConfig()
+    seed_form: SeedFormConfig = SeedFormConfig()
+    sim: SimSettings = SimSettings()
+
+    @model_validator(mode="after")
+    def _shapes(self) -> "FormationScenario":
+        n = len(self.graph.adjacency)
+        if any(len(r) != n for r in self.graph.adjacency):
+            raise ValueError(f"graph.adjacency must be square N x N; rows have lengths "
+                             f"{[len(r) for r in self.graph.adjacency]}")
+        if len(self.graph.pinning) != n:
+            raise ValueError(f"graph.pinning needs {n} entries (one g_i per follower), got {len(self.graph.pinning)}")
+        off = self.offsets
+        if not (len(off) == n and all(isinstance(o, tuple) for o in off)) and not (
+                len(off) == 3 * n and all(isinstance(o, float) for o in off)):
+            raise ValueError(f"offsets must be {n} triples [dx, dy, dz] or {3 * n} numbers stacked as in (2.58); "
+                             f"got {len(off)} entries")
+        if self.initial.follower_error is not None and len(self.initial.follower_error) != n:
+            raise ValueError(f"initial.follower_error needs {n} triples, got {len(self.initial.follower_error)}")
+        return self
+
+
 def builtin_dir() -> Path:
     """Folder of the built-in scenario files."""
     return Path(str(resources.files("uavgames") / "scenarios"))
@@ -195,19 +286,20 @@ def load_data(source: str | Path) -> tuple[dict, str]:
     return data, str(path)
 
 
-def validate(data: dict, source: str = "<dict>", overrides: list[str] | None = None) -> Scenario:
+def validate(data: dict, source: str = "<dict>", overrides: list[str] | None = None) -> Scenario | FormationScenario:
     """Apply dotted overrides and validate.  The input mapping is not modified."""
     data = copy.deepcopy(data)
     for item in overrides or []:
         key, value = parse_override(item)
         _set_dotted(data, key, value, source)
+    model = FormationScenario if data.get("kind") == "formation" else Scenario
     try:
-        return Scenario.model_validate(data)
+        return model.model_validate(data)
     except ValidationError as err:
         raise ScenarioError(_format_validation(err, repr(source))) from None
 
 
-def load_scenario(source: str | Path, overrides: list[str] | None = None) -> Scenario:
+def load_scenario(source: str | Path, overrides: list[str] | None = None) -> Scenario | FormationScenario:
     """Load and validate a scenario file or built-in name, with ``--set`` overrides."""
     data, where = load_data(source)
     return validate(data, where, overrides)

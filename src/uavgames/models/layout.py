@@ -17,3 +17,7 @@ N_STATE = 12
 PHI, THETA, PSI = 6, 7, 8
 
 NAMES = ("x", "y", "z", "vx", "vy", "vz", "phi", "theta", "psi", "p", "q", "r")
+
+#: Position and velocity together: what a formation link packet carries,
+#: in the same order (so POS and VEL also index a packet).
+POSVEL = slice(0, 6)

@@ -41,11 +41,11 @@ def _save(fig: Figure, path: pathlib.Path) -> pathlib.Path:
     return path
 
 
-def _legend_handles(colors: list, with_desired: bool) -> tuple[list, list]:
+def _legend_handles(colors: list, with_desired: bool, names: list[str] | None = None) -> tuple[list, list]:
     from matplotlib.lines import Line2D
 
     handles = [Line2D([], [], color=c, lw=1.5) for c in colors]
-    labels = [f"UAV {j + 1}" for j in range(len(colors))]
+    labels = list(names) if names is not None else [f"UAV {j + 1}" for j in range(len(colors))]
     if with_desired:
         handles.append(Line2D([], [], color="0.3", ls="--", lw=1.2))
         labels.append("desired")
@@ -58,6 +58,7 @@ def tracking_figures(
     *,
     prefix: str = "",
     title: str = "",
+    names: list[str] | None = None,
 ) -> list[pathlib.Path]:
     """Write PNG tracking figures of a simulation result.
 
@@ -72,6 +73,8 @@ def tracking_figures(
         ``run1_path3d.png``.
     title : str, optional
         Figure title prefix.
+    names : list of str, optional
+        Legend label of each agent (default ``"UAV 1"``, ``"UAV 2"``, ...).
 
     Returns
     -------
@@ -116,7 +119,7 @@ def tracking_figures(
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.set_zlabel("z [m]")
-    ax.legend(*_legend_handles(colors, True), loc="upper left", fontsize="small")
+    ax.legend(*_legend_handles(colors, True, names), loc="upper left", fontsize="small")
     _title(fig, title, "3-D path")
     paths.append(_save(fig, out / f"{prefix}path3d.png"))
 
@@ -130,7 +133,7 @@ def tracking_figures(
         axc.set_ylabel(f"{name} [m]")
         axc.grid(True, alpha=0.3)
     axes[-1].set_xlabel("time [s]")
-    axes[0].legend(*_legend_handles(colors, True), loc="best", fontsize="small", ncol=2)
+    axes[0].legend(*_legend_handles(colors, True, names), loc="best", fontsize="small", ncol=2)
     _title(fig, title, "position")
     paths.append(_save(fig, out / f"{prefix}position.png"))
 
@@ -144,7 +147,7 @@ def tracking_figures(
         axc.set_ylabel(f"{name} [deg]")
         axc.grid(True, alpha=0.3)
     axes[-1].set_xlabel("time [s]")
-    axes[0].legend(*_legend_handles(colors, True), loc="best", fontsize="small", ncol=2)
+    axes[0].legend(*_legend_handles(colors, True, names), loc="best", fontsize="small", ncol=2)
     _title(fig, title, "Euler angles")
     paths.append(_save(fig, out / f"{prefix}attitude.png"))
 
@@ -162,8 +165,55 @@ def tracking_figures(
     for axc in axes:
         axc.grid(True, alpha=0.3)
     axes[-1].set_xlabel("time [s]")
-    axes[0].legend(*_legend_handles(colors, False), loc="best", fontsize="small", ncol=2)
+    axes[0].legend(*_legend_handles(colors, False, names), loc="best", fontsize="small", ncol=2)
     _title(fig, title, "control inputs")
     paths.append(_save(fig, out / f"{prefix}controls.png"))
 
+    return paths
+
+
+def formation_figures(
+    result: SimResult,
+    out_dir: str | os.PathLike,
+    *,
+    prefix: str = "",
+    title: str = "",
+    names: list[str] | None = None,
+) -> list[pathlib.Path]:
+    """Formation figures (seed Figs 6-8, 12-15): ``formation_error.png`` -- each
+    follower's offset-corrected formation error ``|xi_0 + Delta_i - xi_i|`` and
+    the leader's tracking error vs time; and, when the run carries the seed's
+    linear error equation (``result.seed_form``), ``seed_form.png`` -- the norm
+    of its error state vs time (log scale)."""
+    out = pathlib.Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    t = np.asarray(result.t, dtype=float)
+    err = np.linalg.norm(np.asarray(result.position_error, dtype=float), axis=-1)
+    n = err.shape[1]
+    colors = _colors(n)
+    labels = list(names) if names is not None else ["leader"] + [f"follower {i}" for i in range(1, n)]
+    paths: list[pathlib.Path] = []
+    fig = Figure(figsize=(8.0, 4.5), layout="constrained")
+    ax = fig.add_subplot()
+    for j in range(n):
+        ls = ":" if j == 0 else "-"
+        what = " (tracking)" if j == 0 else ""
+        ax.plot(t, err[:, j], color=colors[j], ls=ls, lw=1.4, label=labels[j] + what)
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("formation error [m]")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize="small")
+    _title(fig, title, "formation error |xi_0 + Delta_i - xi_i|")
+    paths.append(_save(fig, out / f"{prefix}formation_error.png"))
+    dde = getattr(result, "seed_form", None)
+    if dde is not None:
+        fig = Figure(figsize=(8.0, 4.0), layout="constrained")
+        ax = fig.add_subplot()
+        nrm = np.linalg.norm(dde.x, axis=1)
+        ax.semilogy(dde.t, np.maximum(nrm, 1e-300), color="C3", lw=1.4)
+        ax.set_xlabel("time [s]")
+        ax.set_ylabel("|x^c(t)|")
+        ax.grid(True, which="both", alpha=0.3)
+        _title(fig, title, "seed's error equation (2.48)/(2.52)")
+        paths.append(_save(fig, out / f"{prefix}seed_form.png"))
     return paths

@@ -62,3 +62,34 @@ def tracking_metrics(result: SimResult, *, t_traj_end: float | None = None, weig
         k = int(np.searchsorted(t, t_traj_end))
         out["position_error_at_trajectory_end_m"] = float(np.max(err[k]))
     return out
+
+
+def formation_metrics(result: SimResult) -> dict:
+    """Per-follower formation errors of a formation run (rows: leader, followers).
+
+    The formation error of follower ``i`` is ``|xi_0 + Delta_i - xi_i|`` with the
+    leader's *actual* position (offset-corrected); it is what
+    :class:`~uavgames.formation.law.FormationLaw` logs as ``pos_ref - pos``.
+
+    Returns
+    -------
+    dict
+        ``rms_formation_error_m``, ``max_formation_error_m``,
+        ``final_formation_error_m`` (lists, one per follower),
+        ``worst_rms_formation_error_m``, ``worst_final_formation_error_m`` and
+        ``leader_rms_tracking_error_m``.
+    """
+    err = np.linalg.norm(result.position_error, axis=-1)  # (K, N+1)
+    valid = result.valid
+    n_valid = np.maximum(valid.sum(axis=0), 1)
+    rms = np.sqrt(np.sum(np.where(valid, err**2, 0.0), axis=0) / n_valid)
+    mx = np.max(np.where(valid, err, 0.0), axis=0)
+    final = err[n_valid - 1, np.arange(err.shape[1])]
+    return {
+        "rms_formation_error_m": rms[1:].tolist(),
+        "max_formation_error_m": mx[1:].tolist(),
+        "final_formation_error_m": final[1:].tolist(),
+        "worst_rms_formation_error_m": float(np.max(rms[1:])),
+        "worst_final_formation_error_m": float(np.max(final[1:])),
+        "leader_rms_tracking_error_m": float(rms[0]),
+    }

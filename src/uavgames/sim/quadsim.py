@@ -219,11 +219,45 @@ def _bad_state(x: np.ndarray, cfg: SimConfig) -> tuple[ExitReason | None, str]:
     return None, ""
 
 
+class ForceLaw(Protocol):
+    """Outer loop of the cascade: called once per control step, in time order,
+    with the plant states ``x`` (batch + (12,)); returns the desired force F_d
+    (batch + (3,)), the position and velocity each agent is meant to have
+    (for logging and metrics) and the commanded yaw (batch).  A law may keep
+    memory between calls (communication buffers); ``start`` is called first."""
+
+    def start(self, times: np.ndarray, batch: tuple[int, ...]) -> None: ...
+
+    def __call__(self, k: int, t: float, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]: ...
+
+
+@dataclass
+class TrackingLaw:
+    """Backstepping (2.22) of every agent on its own reference."""
+
+    reference: Reference
+    gains: BacksteppingGains
+    params: QuadrotorParams
+
+    def start(self, times: np.ndarray, batch: tuple[int, ...]) -> None:
+        self._batch = batch
+        self._sampled = self.reference.sample(times) if hasattr(self.reference, "sample") else None
+
+    def __call__(self, k: int, t: float, x: np.ndarray):
+        batch = self._batch
+        if self._sampled is not None:  # whole reference at once: one vectorised call
+            pos_d, vel_d, acc_d, yaw_d = (a[k] for a in self._sampled)
+        else:
+            pos_d, vel_d, acc_d, yaw_d = self.reference(t)
+        pos_d, vel_d, acc_d = (np.reshape(a, batch + (3,)) for a in (pos_d, vel_d, acc_d))
+        f_d = desired_force(pos_d - x[..., POS], vel_d - x[..., VEL], acc_d, self.gains, self.params)  # (2.22)
+        return f_d, pos_d, vel_d, np.reshape(yaw_d, batch)
+
+
 def _run(
     params: QuadrotorParams,
-    gains: BacksteppingGains,
     pid: AttitudePID,
-    reference: Reference,
+    law: ForceLaw,
     x0: np.ndarray,
     cfg: SimConfig,
     progress: Progress | None,
@@ -247,9 +281,7 @@ def _run(
     bounds = _state_bounds(cfg)
     hover_force = np.array([0.0, 0.0, params.weight])
     times = np.arange(n + 1) * Tc
-    sampled = None
-    if hasattr(reference, "sample"):  # whole reference at once: one vectorised call
-        sampled = reference.sample(times)
+    law.start(times, batch)
 
     def retire(mask, reason: ExitReason, why: str, t_end: float) -> None:
         nonlocal first_failure
@@ -261,15 +293,7 @@ def _run(
 
     for k in range(n + 1):
         t = times[k]
-        if sampled is not None:
-            pos_d, vel_d, acc_d, yaw_d = (a[k] for a in sampled)
-        else:
-            pos_d, vel_d, acc_d, yaw_d = reference(t)
-        pos_d, vel_d, acc_d = (np.reshape(a, batch + (3,)) for a in (pos_d, vel_d, acc_d))
-        yaw_d = np.reshape(yaw_d, batch)
-        e_p = pos_d - x[..., POS]
-        e_v = vel_d - x[..., VEL]
-        f_d = desired_force(e_p, e_v, acc_d, gains, params)  # (2.22)
+        f_d, pos_d, vel_d, yaw_d = law(k, t, x)
         buf.t[k] = t
         buf.states[k] = x
         buf.pos_ref[k], buf.vel_ref[k], buf.force_des[k] = pos_d, vel_d, f_d
@@ -416,7 +440,24 @@ def simulate(
     cfg = config or SimConfig()
     x0 = _initial_states(x0)
     with np.errstate(over="ignore", invalid="ignore"):
-        return _run(params, gains, pid, reference, x0, cfg, progress)
+        return _run(params, pid, TrackingLaw(reference, gains, params), x0, cfg, progress)
+
+
+def simulate_law(
+    params: QuadrotorParams,
+    pid: AttitudePID,
+    law: ForceLaw,
+    x0: np.ndarray,
+    config: SimConfig | None = None,
+    progress: Progress | None = None,
+) -> SimResult:
+    """Simulate N quadrotors whose outer loop is any :class:`ForceLaw` (e.g. the
+    distributed formation law of :mod:`uavgames.formation`); same cascade,
+    timing and exit handling as :func:`simulate`."""
+    cfg = config or SimConfig()
+    x0 = _initial_states(x0)
+    with np.errstate(over="ignore", invalid="ignore"):
+        return _run(params, pid, law, x0, cfg, progress)
 
 
 def simulate_per_agent(
@@ -441,7 +482,7 @@ def simulate_per_agent(
                 p, v, a, yaw = ref_i(t)
                 return p[0], v[0], a[0], yaw[0]
 
-            runs.append(_run(params, gains, pid, single, x0[i], cfg, None))
+            runs.append(_run(params, pid, TrackingLaw(single, gains, params), x0[i], cfg, None))
     k = min(r.t.shape[0] for r in runs)
     worst = next((r for r in runs if r.exit_reason is not ExitReason.FINISHED), runs[0])
 

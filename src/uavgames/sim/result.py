@@ -76,6 +76,9 @@ class SimResult:
     metrics: dict = field(default_factory=dict)
     agent_exit: np.ndarray | None = None
     agent_t_end: np.ndarray | None = None
+    #: optional companion run of the seed's linear error equation (2.48)/(2.52)
+    #: (a :class:`uavgames.sim.dde.DDEResult`), attached by formation scenarios
+    seed_form: object | None = None
 
     def __post_init__(self) -> None:
         n = self.states.shape[1]

@@ -1,0 +1,1 @@
+"""Distributed leader-follower formation flight (seed section 2.3)."""
