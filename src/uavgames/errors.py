@@ -76,3 +76,10 @@ class RankDeficientError(UavgamesError, ValueError):
 
 class DelayError(UavgamesError, ValueError):
     """A time delay is negative, NaN or infinite (delays must be finite and >= 0)."""
+
+
+class NotPersistentlyExcitingError(RankDeficientError):
+    """Learning data do not determine the unknowns of a data-based (least-squares)
+    policy evaluation: too few data groups, a rank-deficient regressor (not
+    persistently exciting), or data that do not fit the regression they are
+    used for (e.g. output derivatives that contain input terms)."""

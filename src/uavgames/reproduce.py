@@ -5,6 +5,7 @@ check, and a verdict that comes from the computation (never from the seed).
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass
+from functools import lru_cache
 from typing import Callable
 
 import numpy as np
@@ -16,6 +17,12 @@ from uavgames.models.quadrotor import QuadrotorParams, rotor_wrench
 from uavgames.pipeline import simulate_scenario
 
 HOLDS, FAILS, DIFFERS = "holds", "fails", "differs"
+
+
+@lru_cache(maxsize=None)
+def _run_builtin(name: str):
+    """One simulation per built-in scenario per process (rows share runs)."""
+    return simulate_scenario(load_scenario(name))
 
 
 @dataclass
@@ -52,9 +59,8 @@ def row_hover() -> Row:
                f"m g = {p.weight:.6f} N, |tau| = {np.max(np.abs(tau)):.1e}", HOLDS if ok else FAILS)
 
 
-def _row_tracking(name: str, figure: str, progress=None) -> Row:
-    scn = load_scenario(name)
-    res, _ = simulate_scenario(scn, progress=progress)
+def _row_tracking(name: str, figure: str) -> Row:
+    res, _ = _run_builtin(name)
     m = res.metrics
     finished = res.exit_reason.value == "finished"
     at_end = m.get("position_error_at_trajectory_end_m", float("nan"))
@@ -69,11 +75,11 @@ def _row_tracking(name: str, figure: str, progress=None) -> Row:
                f"{m['weight_N']:.4f} N", HOLDS if ok else FAILS)
 
 
-def row_lyapunov(progress=None) -> Row:
+def row_lyapunov() -> Row:
     """Theorem 1 with Assumption 1 taken literally (F = F_d): V of (2.28) must decrease."""
     scn = load_scenario("single-circle", ["sim.inner_loop=ideal", "initial.position=[0.6, -0.4, 0.5]",
                                           "sim.t_final=30", "sim.dt=0.001", "sim.control_dt=0.001"])
-    res, b = simulate_scenario(scn, progress=progress)
+    res, b = simulate_scenario(scn)
     e_p = res.position_error[:, 0]
     e_v = res.vel_ref[:, 0] - res.states[:, 0, VEL]
     V = lyapunov_value(e_p, e_v, b.gains)
@@ -93,7 +99,7 @@ def row_lyapunov(progress=None) -> Row:
                f"max predicted V' there = {float(np.max(Vdot_pred[:-1][use])):.3e}", HOLDS if ok else FAILS)
 
 
-def row_step_region(progress=None) -> Row:
+def row_step_region() -> Row:
     """Theorem 1 claims global asymptotic stability (under Assumption 1).  Probe
     horizontal set-point steps with the real inner loop and with F = F_d, all
     steps as independent agents of one batched run (stop_on='all')."""
@@ -124,19 +130,57 @@ def row_step_region(progress=None) -> Row:
                verdict)
 
 
-EXPERIMENTS: dict[str, Callable[..., Row]] = {
-    "error-matrix": lambda progress=None: row_error_matrix(),
-    "hover": lambda progress=None: row_hover(),
+def _row_formation(name: str, figure: str) -> Row:
+    res, b = _run_builtin(name)
+    m = res.metrics
+    tol = 0.01 * float(np.min(np.linalg.norm(b.formation.offsets, axis=1)))
+    ok = res.exit_reason.value == "finished" and m["worst_final_formation_error_m"] < tol
+    rms = ", ".join(f"{v:.3f}" for v in m["rms_formation_error_m"])
+    return Row(f"{name} ({figure})", "followers keep the formation (offsets Delta_i) behind the leader",
+               f"rms formation error per follower [{rms}] m, worst final {m['worst_final_formation_error_m']:.4f} m",
+               f"exit {res.exit_reason.value}; final < 1% of the smallest offset ({tol:.3f} m)",
+               HOLDS if ok else FAILS)
+
+
+def row_fig6_vs_fig7() -> Row:
+    """Seed 2.4.3.2: 'Fig. 7 is the same as Fig. 6 since the graph ... contains a spanning tree'."""
+    from uavgames.models.layout import POS
+
+    und, _ = _run_builtin("formation-undirected")
+    dire, _ = _run_builtin("formation-directed")
+    gap = float(np.max(np.linalg.norm(und.states[:, 1:, POS] - dire.states[:, 1:, POS], axis=-1)))
+    same = gap < 0.01
+    return Row("Fig. 7 (directed 2.59) vs Fig. 6 (undirected 2.58)", "'Fig. 7 is the same as Fig. 6'",
+               f"largest distance between the same follower in the two runs: {gap:.3f} m",
+               f"worst rms formation error: undirected {und.metrics['worst_rms_formation_error_m']:.3f} m, "
+               f"directed {dire.metrics['worst_rms_formation_error_m']:.3f} m",
+               HOLDS if same else DIFFERS)
+
+
+EXPERIMENTS: dict[str, Callable[[], Row]] = {
+    "error-matrix": row_error_matrix,
+    "hover": row_hover,
     "lyapunov-ideal": row_lyapunov,
     "step-region": row_step_region,
-    "single-circle": lambda progress=None: _row_tracking("single-circle", "Fig. 10", progress),
-    "single-figure8": lambda progress=None: _row_tracking("single-figure8", "Fig. 9", progress),
+    "single-circle": lambda: _row_tracking("single-circle", "Fig. 10"),
+    "single-figure8": lambda: _row_tracking("single-figure8", "Fig. 9"),
+    "formation-undirected": lambda: _row_formation("formation-undirected", "Fig. 6"),
+    "formation-directed": lambda: _row_formation("formation-directed", "Fig. 7"),
+    "fig6-vs-fig7": row_fig6_vs_fig7,
+    "formation-2uav-circle": lambda: _row_formation("formation-2uav-circle", "Figs 13, 15"),
+    "formation-2uav-figure8": lambda: _row_formation("formation-2uav-figure8", "Figs 12, 14"),
 }
 
 
 def run_rows(only: list[str] | None = None, progress=None) -> list[Row]:
+    """Run the named experiments (all by default); ``progress(fraction)`` after each row."""
     names = list(EXPERIMENTS) if not only else only
     unknown = [n for n in names if n not in EXPERIMENTS]
     if unknown:
         raise KeyError(f"unknown experiment(s) {unknown}; choose from {list(EXPERIMENTS)}")
-    return [EXPERIMENTS[n](progress=progress) for n in names]
+    rows = []
+    for i, n in enumerate(names):
+        rows.append(EXPERIMENTS[n]())
+        if progress is not None:
+            progress((i + 1) / len(names))
+    return rows

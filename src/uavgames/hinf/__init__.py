@@ -1,0 +1,1 @@
+"""H-infinity static output-feedback design (seed chapter 4)."""

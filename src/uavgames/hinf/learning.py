@@ -1,0 +1,683 @@
+r"""Model-free off-policy IRL: Algorithms 3 and 4 (seed eqs. 4.38-4.55).
+
+The code is split so that the learners cannot read the model:
+
+* :func:`collect_data` is the laboratory: it simulates the *true* plant
+  (fixed-step RK4) under a behaviour policy ``u = -F_b x + e_u(t)`` and a
+  probing disturbance ``d = e_d(t)`` and returns a :class:`StateData` or an
+  :class:`OutputData` object -- sampled signals only.
+* :func:`alg3` (state data) and :func:`alg4` (output data) receive that data
+  object and the design choices (``Q`` or ``k``, ``R``, ``gamma``, the initial
+  gain, ``C``); never ``A``, ``B`` or ``D``.
+
+Both learners solve, once per iteration, the least-squares problem
+(4.48)-(4.55) built from the same data (off-policy):
+
+.. math::
+
+    [\bar z(t+T) - \bar z(t)]' \mathrm{svec}(P_k)
+    - 2\gamma^2 \Big(\int z\otimes d\Big)' \mathrm{vec}(G_{k+1})
+    - 2 \Big(\int z\otimes(u + F_k z)\Big)'(I\otimes R)\,\mathrm{vec}(F_{k+1})
+    = \Big(\int z\otimes z\Big)' \mathrm{vec}(\bar Q_k),
+
+``Qbar_k = -F_k' R F_k - Q - gamma^2 G_k' G_k`` (4.41), over ``s1`` data
+groups (intervals of length ``T``), with the integrals computed by the learner
+from the samples (composite Simpson rule).  Here ``z = x`` for Algorithm 3 and
+the output-derivative coordinates for Algorithm 4.  Differences from the
+seed's printed (4.48)-(4.55) -- the gamma^2 missing from (4.53), the sign of
+(4.54), the size n(n+1)/2 -- are in docs/seed-notes-ch4.md (H5-H7).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from types import MappingProxyType
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from uavgames.errors import (
+    ConvergenceError,
+    NotFiniteError,
+    NotPersistentlyExcitingError,
+    NotStabilizingError,
+    RiccatiError,
+    ShapeError,
+)
+from uavgames.hinf.result import IterationRecord, frozen
+from uavgames.linalg import as_matrix, as_positive_scalar, quad_basis, require_pd, require_psd, tri_size, unsvec, unvec
+
+__all__ = [
+    "ProbingNoise",
+    "StateData",
+    "OutputData",
+    "collect_data",
+    "LearningResult",
+    "alg3",
+    "alg4",
+    "min_data_groups",
+    "fd_weights",
+    "output_derivatives",
+]
+
+FloatArray = NDArray[np.float64]
+
+
+def min_data_groups(n: int, m: int, p: int) -> int:
+    """Number of unknowns of (4.55): ``n(n+1)/2 + n p + n m`` (Remark 15)."""
+    return tri_size(n) + n * p + n * m
+
+
+# --------------------------------------------------------------------------- data
+
+
+@dataclass(frozen=True, eq=False)
+class ProbingNoise:
+    """Sum-of-sines probing signals ``e_u(t)`` (added to u) and ``e_d(t)`` (the disturbance).
+
+    Each channel ``i`` is ``sum_j a_ij sin(w_ij t + phi_ij)``; arrays have shape
+    ``(channels, n_sines)``.  Smooth signals keep the fixed-step integration and
+    the learner's quadrature accurate.
+    """
+
+    amp_u: FloatArray
+    freq_u: FloatArray
+    phase_u: FloatArray
+    amp_d: FloatArray
+    freq_d: FloatArray
+    phase_d: FloatArray
+
+    @classmethod
+    def multisine(cls, m: int, p: int, rng: np.random.Generator, *, amplitude: float = 1.0,
+                  disturbance_amplitude: float = 1.0, n_sines: int = 8, w_min: float = 0.1,
+                  w_max: float = 30.0) -> "ProbingNoise":
+        """Random multisine with log-uniform frequencies in ``[w_min, w_max]`` rad/s."""
+        if not isinstance(rng, np.random.Generator):
+            raise TypeError("rng must be a numpy.random.Generator (np.random.default_rng(seed)).")
+        if n_sines < 1 or not (0 < w_min < w_max):
+            raise ShapeError(f"multisine needs n_sines >= 1 and 0 < w_min < w_max (got {n_sines}, {w_min}, {w_max}).")
+
+        def draw(ch: int, amp: float):
+            a = amp * rng.uniform(0.5, 1.0, (ch, n_sines)) / np.sqrt(n_sines)
+            w = np.exp(rng.uniform(np.log(w_min), np.log(w_max), (ch, n_sines)))
+            ph = rng.uniform(0.0, 2 * np.pi, (ch, n_sines))
+            return frozen(a), frozen(w), frozen(ph)
+
+        au, wu, pu = draw(m, float(amplitude))
+        ad, wd, pd = draw(p, float(disturbance_amplitude))
+        return cls(au, wu, pu, ad, wd, pd)
+
+    def __call__(self, t: ArrayLike) -> tuple[FloatArray, FloatArray]:
+        """``(e_u, e_d)`` at times ``t`` (shape (N,)): arrays (N, m) and (N, p)."""
+        t = np.asarray(t, float)[..., None, None]
+        eu = np.sum(self.amp_u * np.sin(self.freq_u * t + self.phase_u), axis=-1)
+        ed = np.sum(self.amp_d * np.sin(self.freq_d * t + self.phase_d), axis=-1)
+        return eu, ed
+
+
+@dataclass(frozen=True, eq=False)
+class StateData:
+    """Sampled state data for Algorithm 3 (no model inside).
+
+    Attributes
+    ----------
+    dt : float
+        Sampling period; ``T = steps * dt`` is the IRL interval.
+    steps : int
+        Samples per interval (even: Simpson's rule).
+    starts : ndarray of int, shape (s1,)
+        Sample index of the start of each data group ``[t, t + T]``.
+    x, u, d : ndarray
+        ``(N, n)``, ``(N, m)``, ``(N, p)`` samples at ``t_i = i dt``.
+    """
+
+    dt: float
+    steps: int
+    starts: NDArray[np.int64]
+    x: FloatArray
+    u: FloatArray
+    d: FloatArray
+
+    @property
+    def T(self) -> float:
+        return self.steps * self.dt
+
+    @property
+    def n_groups(self) -> int:
+        return int(self.starts.size)
+
+    @property
+    def t(self) -> FloatArray:
+        return self.dt * np.arange(self.x.shape[0])
+
+
+@dataclass(frozen=True, eq=False)
+class OutputData:
+    """Sampled output data for Algorithm 4: ``y``, ``u``, ``d`` only (no state)."""
+
+    dt: float
+    steps: int
+    starts: NDArray[np.int64]
+    y: FloatArray
+    u: FloatArray
+    d: FloatArray
+
+    @property
+    def T(self) -> float:
+        return self.steps * self.dt
+
+    @property
+    def n_groups(self) -> int:
+        return int(self.starts.size)
+
+    @property
+    def t(self) -> FloatArray:
+        return self.dt * np.arange(self.y.shape[0])
+
+
+def collect_data(
+    plant,
+    policy: ArrayLike,
+    noise: ProbingNoise | None,
+    T: float,
+    n_groups: int,
+    rng: np.random.Generator,
+    *,
+    steps: int = 100,
+    measure: str = "state",
+    x0: ArrayLike | None = None,
+    guard: int = 8,
+) -> StateData | OutputData:
+    """Simulate the true plant under ``u = -policy x + e_u(t)``, ``d = e_d(t)`` and sample it.
+
+    Parameters
+    ----------
+    plant : HinfPlant
+        The true plant (only this function reads A, B, C, D).
+    policy : array_like, shape (m, n)
+        Behaviour gain (the seed uses F0; for output data it should be ``K0 C``).
+    noise : ProbingNoise or None
+        Probing signals; None draws :meth:`ProbingNoise.multisine` from ``rng``.
+    T : float
+        Interval of one data group.
+    n_groups : int
+        Number of data groups ``s1``.
+    rng : numpy.random.Generator
+        Source of x0 (standard normal) and of the default noise.
+    steps : int, default 100
+        RK4 steps (= samples) per interval; must be even.
+    measure : {"state", "output"}
+        Return :class:`StateData` (x, u, d) or :class:`OutputData` (y, u, d).
+    x0 : array_like, optional
+        Initial state; standard normal from ``rng`` by default.
+    guard : int, default 8
+        Extra samples before the first and after the last group (room for the
+        finite-difference stencils of Algorithm 4).
+
+    Raises
+    ------
+    NotStabilizingError
+        The simulated data diverge (the behaviour policy does not stabilize the plant).
+    """
+    if not isinstance(rng, np.random.Generator):
+        raise TypeError("rng must be a numpy.random.Generator (np.random.default_rng(seed)).")
+    n, m = plant.n, plant.m
+    Fb = as_matrix("policy", policy, (m, n))
+    T = as_positive_scalar("T", T)
+    steps = int(steps)
+    if steps < 2 or steps % 2:
+        raise ShapeError(f"steps must be an even integer >= 2 (Simpson's rule), got {steps}.")
+    if int(n_groups) < 1:
+        raise ShapeError(f"n_groups must be >= 1, got {n_groups}.")
+    if measure not in ("state", "output"):
+        raise ShapeError(f"measure must be 'state' or 'output', got {measure!r}.")
+    guard = int(guard)
+    if noise is None:
+        noise = ProbingNoise.multisine(m, plant.p, rng)
+    x = rng.standard_normal(n) if x0 is None else np.array(as_matrix("x0", np.reshape(x0, (-1, 1)), (n, 1))[:, 0])
+    dt = T / steps
+    N = int(n_groups) * steps + 2 * guard + 1
+    th = 0.5 * dt * np.arange(2 * N - 1)  # sample and half-step times
+    eu, ed = noise(th)
+    g = eu @ plant.B.T + ed @ plant.D.T
+    Ac = plant.A - plant.B @ Fb
+    X = np.empty((N, n))
+    X[0] = x
+    h = dt
+    for i in range(N - 1):
+        k1 = Ac @ x + g[2 * i]
+        k2 = Ac @ (x + 0.5 * h * k1) + g[2 * i + 1]
+        k3 = Ac @ (x + 0.5 * h * k2) + g[2 * i + 1]
+        k4 = Ac @ (x + h * k3) + g[2 * i + 2]
+        x = x + (h / 6.0) * (k1 + 2 * k2 + 2 * k3 + k4)
+        X[i + 1] = x
+    big = float(np.max(np.abs(X))) if np.all(np.isfinite(X)) else np.inf
+    if not big < 1e8 * max(1.0, float(np.max(np.abs(X[0])))):
+        raise NotStabilizingError(
+            f"collect_data: the simulated state diverged (max |x| = {big:.3g}); the behaviour policy does not "
+            "stabilize the plant. Pass a stabilizing initial gain F0 (the learners need one, seed Algorithms 3-4)."
+        )
+    U = -X @ Fb.T + eu[::2]
+    Dd = ed[::2]
+    starts = guard + steps * np.arange(int(n_groups))
+    starts.setflags(write=False)
+    if measure == "state":
+        return StateData(dt=dt, steps=steps, starts=starts, x=frozen(X), u=frozen(U), d=frozen(Dd))
+    return OutputData(dt=dt, steps=steps, starts=starts, y=frozen(X @ plant.C.T), u=frozen(U), d=frozen(Dd))
+
+
+# --------------------------------------------------------------------------- least squares core
+
+
+def _simpson(steps: int, dt: float) -> FloatArray:
+    w = np.ones(steps + 1)
+    w[1:-1:2] = 4.0
+    w[2:-1:2] = 2.0
+    return w * dt / 3.0
+
+
+@dataclass(frozen=True)
+class _Regressors:
+    dzq: FloatArray  # (s1, r(r+1)/2)
+    Izz: FloatArray  # (s1, r*r)  kron(z, z)
+    Izu: FloatArray  # (s1, r*m)  kron(z, u)
+    Izd: FloatArray  # (s1, r*p)  kron(z, d)
+
+
+def _regressors(Z: FloatArray, U: FloatArray, Dd: FloatArray, starts, steps: int, dt: float) -> _Regressors:
+    r = Z.shape[1]
+    idx = np.asarray(starts)[:, None] + np.arange(steps + 1)[None, :]
+    w = _simpson(steps, dt)
+    zw = Z[idx]  # (s1, steps+1, r)
+
+    def integ(a, b):
+        return np.einsum("j,sja,sjb->sab", w, a, b).reshape(a.shape[0], -1)
+
+    zq = quad_basis(Z[np.asarray(starts)]), quad_basis(Z[np.asarray(starts) + steps])
+    return _Regressors(dzq=zq[1] - zq[0], Izz=integ(zw, zw), Izu=integ(zw, U[idx]), Izd=integ(zw, Dd[idx]))
+
+
+def _policy_iteration(reg: _Regressors, Qz, R, gamma, F0, X0z, *, who: str, tol: float, max_iter: int,
+                      rcond: float, max_residual: float):
+    """Iterate (4.44)/(4.47) by least squares on fixed data; return P, F, G, raw history, converged."""
+    s1 = reg.dzq.shape[0]
+    r = F0.shape[1]
+    m = F0.shape[0]
+    p = reg.Izd.shape[1] // r
+    nP = tri_size(r)
+    n_unknowns = nP + r * p + r * m
+    if s1 < n_unknowns:
+        raise NotPersistentlyExcitingError(
+            f"{who}: {s1} data groups for {n_unknowns} unknowns (n(n+1)/2 + n p + n m with n = {r}, p = {p}, "
+            f"m = {m}, Remark 15); collect at least {n_unknowns} groups (about twice that is a safe choice)."
+        )
+    IR = np.kron(np.eye(r), R)
+    F = F0
+    G = np.zeros((p, r))
+    hist = []
+    converged = False
+    P = None
+    for k in range(int(max_iter)):
+        Izv = reg.Izu + reg.Izz @ np.kron(np.eye(r), F).T  # int z kron (u + F_k z)
+        Phi = np.hstack([reg.dzq, -2.0 * gamma**2 * reg.Izd, -2.0 * Izv @ IR])
+        Qbar = -F.T @ R @ F - Qz - gamma**2 * (G.T @ G)
+        Psi = reg.Izz @ Qbar.reshape(-1)
+        scale = np.linalg.norm(Phi, axis=0)
+        if np.any(scale == 0):
+            raise NotPersistentlyExcitingError(
+                f"{who}: iteration {k}: {int(np.sum(scale == 0))} regressor column(s) are identically zero (a "
+                "state, input or disturbance channel is never excited); add probing noise on every input and "
+                "disturbance channel."
+            )
+        Phis = Phi / scale
+        sv = np.linalg.svd(Phis, compute_uv=False)
+        cond = float(sv[0] / sv[-1]) if sv[-1] > 0 else np.inf
+        if not sv[-1] > rcond * sv[0]:
+            rank = int(np.sum(sv > rcond * sv[0]))
+            raise NotPersistentlyExcitingError(
+                f"{who}: iteration {k}: the least-squares matrix Phi of (4.53) ({s1} x {n_unknowns}) has numerical "
+                f"rank {rank} < {n_unknowns} (condition number {cond:.3g} > 1/rcond = {1 / rcond:.3g}): the data are "
+                "not persistently exciting. Use more data groups, richer probing noise (more sines, wider band) "
+                "or a longer interval T."
+            )
+        theta_s, *_ = np.linalg.lstsq(Phis, Psi, rcond=None)
+        theta = theta_s / scale
+        resid = float(np.linalg.norm(Phi @ theta - Psi) / max(np.linalg.norm(Psi), np.finfo(float).tiny))
+        if not resid <= max_residual:
+            raise NotPersistentlyExcitingError(
+                f"{who}: iteration {k}: the data do not fit the Bellman equation (4.44)/(4.47): relative "
+                f"least-squares residual {resid:.3g} > {max_residual:.3g}. The sampling is too coarse for the "
+                "plant (use more steps per interval) or, for Algorithm 4, the output derivatives contain input "
+                "terms (use fewer derivative blocks, n_blocks)."
+            )
+        P = unsvec(theta[:nP])
+        G_new = unvec(theta[nP:nP + r * p], (p, r))
+        F_new = unvec(theta[nP + r * p:], (m, r))
+        w = np.linalg.eigvalsh(P)
+        if w[0] < -1e-8 * max(1.0, float(np.max(np.abs(w)))):
+            if k == 0:
+                raise NotStabilizingError(
+                    f"{who}: the value P_0 of the initial gain, learned from the data, is not positive "
+                    f"semidefinite (smallest eigenvalue {w[0]:.3g}); the initial gain does not stabilize the "
+                    "plant. Pass a stabilizing F0."
+                )
+            raise RiccatiError(
+                f"{who}: iteration {k}: the learned P_k is not positive semidefinite (smallest eigenvalue "
+                f"{w[0]:.3g}); gamma = {gamma:.6g} is probably at or below the critical level gamma*. Increase gamma."
+            )
+        step = float(np.linalg.norm(F_new - F))
+        hist.append(dict(k=k, F=F_new, G=G_new, P=P, cost=float(np.trace(P @ X0z)), step=step,
+                         ls_residual=resid, ls_condition=cond))
+        F, G = F_new, G_new
+        if step <= tol * max(1.0, float(np.linalg.norm(F_new))):
+            converged = True
+            break
+    if not converged:
+        raise ConvergenceError(
+            f"{who}: not converged after {max_iter} iterations (last ||F_(k+1) - F_k||_F = {hist[-1]['step']:.3g}); "
+            "increase max_iter or gamma, or collect more (and richer) data."
+        )
+    return P, F, G, hist, n_unknowns
+
+
+@dataclass(frozen=True, eq=False)
+class LearningResult:
+    """Result of :func:`alg3` or :func:`alg4` (computed from data only).
+
+    Attributes
+    ----------
+    method : str
+        ``"alg3"`` or ``"alg4"``.
+    F, G : ndarray
+        Learned ``F_{k+1}`` and ``G_{k+1}`` (alg3: on x, (m, n), (p, n); alg4: ``F~``, ``G~`` on
+        ``Y = [y; y'; ...]``, (m, nu q), (p, nu q)).
+    P : ndarray
+        Learned ``P_k`` (alg3: (n, n); alg4: ``P~`` (nu q, nu q)).
+    K, N : ndarray or None
+        alg3: OPFB gains ``F C+``, ``G C+`` (Algorithm 3 step 4); alg4: None (the control is ``u = -F~ Y``).
+    iterations : int
+    converged : bool
+    history : tuple of IterationRecord
+    n_groups, n_unknowns : int
+        Data groups used and the count n(n+1)/2 + np + nm of unknowns (n -> nu q for alg4 without reduction).
+    ls_residual, ls_condition : float
+        Relative least-squares residual and condition number of the last iteration.
+    n_blocks : int
+        alg4: number of blocks ``nu`` in ``Y = [y; y'; ...; y^(nu-1)]`` (1 for alg3).
+    basis : ndarray or None
+        alg4: orthonormal basis ``U`` (nu q, n) of the data subspace, ``Y = U z``.
+    """
+
+    method: str
+    F: FloatArray
+    G: FloatArray
+    P: FloatArray
+    K: FloatArray | None
+    N: FloatArray | None
+    iterations: int
+    converged: bool
+    history: tuple[IterationRecord, ...]
+    n_groups: int
+    n_unknowns: int
+    ls_residual: float
+    ls_condition: float
+    n_blocks: int = 1
+    basis: FloatArray | None = None
+
+
+def _records(hist, to_K, to_N, X0):
+    out = []
+    for h in hist:
+        out.append(IterationRecord(k=h["k"], F=frozen(h["F"]), K=frozen(to_K(h["F"])), N=frozen(to_N(h["G"])),
+                                   cost=h["cost"], step=h["step"],
+                                   extra=MappingProxyType({"ls_residual": h["ls_residual"],
+                                                           "ls_condition": h["ls_condition"]})))
+    return tuple(out)
+
+
+def alg3(
+    data: StateData,
+    Q: ArrayLike,
+    R: ArrayLike,
+    gamma: float,
+    F0: ArrayLike,
+    C: ArrayLike,
+    *,
+    X0: ArrayLike | None = None,
+    tol: float = 1e-10,
+    max_iter: int = 50,
+    rcond: float = 1e-10,
+    max_residual: float = 1e-4,
+) -> LearningResult:
+    """Algorithm 3: off-policy IRL from state data (4.38)-(4.44), least squares (4.48)-(4.55).
+
+    Parameters
+    ----------
+    data : StateData
+        From :func:`collect_data` (``measure="state"``); the only plant information used.
+    Q, R, gamma :
+        Design weights and attenuation level (4.5).
+    F0 : array_like, shape (m, n)
+        Initial stabilizing gain (step 1); ``G_0 = 0``.
+    C : array_like, shape (q, n)
+        Output matrix (known sensors, Remark 14) for ``K = F C+``.
+    X0 : array_like, optional
+        For the cost ``J_k = tr(P_k X0)``; identity by default.
+    tol : float, default 1e-10
+        Stop when ``||F_{k+1} - F_k||_F <= tol max(1, ||F_{k+1}||_F)``.
+    rcond : float, default 1e-10
+        Smallest admissible ``sigma_min / sigma_max`` of the column-scaled Phi.
+    max_residual : float, default 1e-4
+        Largest admissible relative least-squares residual (data consistency).
+
+    Raises
+    ------
+    NotPersistentlyExcitingError
+        Fewer groups than unknowns, rank-deficient Phi, or inconsistent data.
+    NotStabilizingError
+        The learned P_0 is not PSD (F0 does not stabilize the plant).
+    RiccatiError
+        A later P_k is not PSD (gamma at or below gamma*).
+    ConvergenceError
+        Not converged within ``max_iter``.
+    """
+    if not isinstance(data, StateData):
+        raise TypeError("alg3 needs StateData (collect_data(..., measure='state')).")
+    n = data.x.shape[1]
+    m = data.u.shape[1]
+    Q = require_psd("Q", as_matrix("Q", Q, (n, n)))
+    R = require_pd("R", as_matrix("R", R, (m, m)))
+    gamma = as_positive_scalar("gamma", gamma)
+    F0 = as_matrix("F0", F0, (m, n))
+    C = as_matrix("C", C, (None, n))
+    from uavgames.linalg import right_inverse
+
+    Cp = right_inverse(C)
+    X0 = np.eye(n) if X0 is None else as_matrix("X0", X0, (n, n))
+    reg = _regressors(np.asarray(data.x), np.asarray(data.u), np.asarray(data.d), data.starts, data.steps, data.dt)
+    P, F, G, hist, nu = _policy_iteration(reg, Q, R, gamma, F0, X0, who="alg3", tol=tol, max_iter=max_iter,
+                                          rcond=rcond, max_residual=max_residual)
+    recs = _records(hist, lambda F_: F_ @ Cp, lambda G_: G_ @ Cp, X0)
+    return LearningResult(method="alg3", F=frozen(F), G=frozen(G), P=frozen(P), K=frozen(F @ Cp), N=frozen(G @ Cp),
+                          iterations=len(hist), converged=True, history=recs, n_groups=data.n_groups, n_unknowns=nu,
+                          ls_residual=hist[-1]["ls_residual"], ls_condition=hist[-1]["ls_condition"])
+
+
+# --------------------------------------------------------------------------- Algorithm 4
+
+
+def fd_weights(order: int, half_width: int) -> FloatArray:
+    """Central finite-difference weights ``w_s``, ``s = -h..h``: ``y^(order)(t) ~ sum_s w_s y(t + s dt) / dt^order``.
+
+    Exact for polynomials of degree ``2 h``: the Taylor-series construction the
+    seed sketches after (4.45), extended to ``2 h + 1`` points.
+    """
+    h = int(half_width)
+    if order < 0 or order > 2 * h:
+        raise ShapeError(f"a {2 * h + 1}-point stencil gives derivatives of order 0..{2 * h}, not {order}.")
+    s = np.arange(-h, h + 1, dtype=float)
+    V = np.vander(s, 2 * h + 1, increasing=True).T  # V[k, j] = s_j^k
+    rhs = np.zeros(2 * h + 1)
+    rhs[order] = float(np.prod(np.arange(1, order + 1)))  # k! delta_{k,order}
+    return np.linalg.solve(V, rhs)
+
+
+def output_derivatives(y: ArrayLike, dt: float, n_blocks: int, half_width: int = 3) -> FloatArray:
+    """``Y = [y; y'; ...; y^(n_blocks-1)]`` at every sample by central differences.
+
+    Returns an array (N, n_blocks q); the first and last ``half_width`` rows are
+    zero (no centred stencil there) and must not be used.
+    """
+    y = np.asarray(y, float)
+    N, q = y.shape
+    h = int(half_width)
+    Y = np.zeros((N, n_blocks * q))
+    Y[:, :q] = y
+    for j in range(1, n_blocks):
+        w = fd_weights(j, h)
+        acc = np.zeros((N - 2 * h, q))
+        for s, ws in zip(range(-h, h + 1), w):
+            acc += ws * y[h + s:N - h + s]
+        Y[h:N - h, j * q:(j + 1) * q] = acc / dt**j
+    return Y
+
+
+def _numerical_rank(M: FloatArray, rank_tol: float) -> tuple[int, FloatArray, FloatArray]:
+    scale = np.linalg.norm(M, axis=0)
+    scale[scale == 0] = 1.0
+    _, s, Vt = np.linalg.svd(M / scale, full_matrices=False)
+    rank = int(np.sum(s > rank_tol * s[0]))
+    return rank, s / s[0], (Vt.T * 1.0) * scale[:, None]  # basis in unscaled coordinates (not orthonormal)
+
+
+def alg4(
+    data: OutputData,
+    R: ArrayLike,
+    gamma: float,
+    k: float,
+    K0: ArrayLike,
+    n_states: int,
+    *,
+    n_blocks: int | None = None,
+    reduce: bool = True,
+    half_width: int = 3,
+    rank_tol: float = 1e-6,
+    tol: float = 1e-10,
+    max_iter: int = 50,
+    rcond: float = 1e-10,
+    max_residual: float = 1e-4,
+) -> LearningResult:
+    """Algorithm 4: off-policy IRL from output data only (4.45)-(4.47), ``Q = k C'C``.
+
+    The learner forms ``Y = [y; y'; ...; y^(nu-1)]`` from the sampled outputs by
+    central finite differences (:func:`output_derivatives`) and runs the
+    least-squares iteration of :func:`alg3` on it, with ``Qhat = k [I 0 ..]'[I 0 ..]``
+    (``x'Qx = k y'y``) and the initial gain ``F~_0 = [K0, 0, ..., 0]`` (``u = -K0 y``).
+
+    What is right and what the seed writes differ in two places (docs/seed-notes-ch4.md, H8-H9):
+
+    * ``P~ = O_L' P O_L`` has ``nu q (nu q + 1)/2`` entries but ``Y`` only spans the
+      ``n``-dimensional range of ``O``: the full least squares (``reduce=False``, the
+      seed's literal (4.47)) is rank deficient.  With ``reduce=True`` (default) the
+      learner finds an orthonormal basis ``U`` of the span of its ``Y`` samples
+      (SVD of the data, rank ``n_states``), iterates on ``z = U'Y`` and returns
+      ``F~ = F_z U'`` -- the minimum-norm solution, unique on the data subspace.
+    * ``Y = O x`` holds only while the derivatives used contain no input terms
+      (``C A^j B = 0``, ``C A^j D = 0`` for ``j <= nu - 2``).  ``n_blocks=None`` picks
+      the smallest ``nu`` for which the samples of ``Y`` have rank ``n_states``; a
+      rank above ``n_states`` means input terms and raises.  The seed's choice is
+      ``n_blocks = n_states``.
+
+    Parameters
+    ----------
+    data : OutputData
+        From :func:`collect_data` (``measure="output"``).
+    R, gamma :
+        Weights and attenuation level.
+    k : float
+        ``Q = k C'C``.
+    K0 : array_like, shape (m, q)
+        Initial stabilizing output-feedback gain (behaviour ``u = -K0 y + e``).
+    n_states : int
+        State dimension n (the seed's "n-dimensional observable system", Theorem 8).
+
+    Raises
+    ------
+    NotPersistentlyExcitingError
+        Too few groups, rank-deficient Phi (e.g. ``reduce=False``), Y of rank < n (not
+        observable / not exciting) or > n (input terms in the derivatives), or inconsistent data.
+    NotStabilizingError, RiccatiError, ConvergenceError
+        As for :func:`alg3`.
+    """
+    if not isinstance(data, OutputData):
+        raise TypeError("alg4 needs OutputData (collect_data(..., measure='output')).")
+    y = np.asarray(data.y)
+    q = y.shape[1]
+    m = data.u.shape[1]
+    n = int(n_states)
+    R = require_pd("R", as_matrix("R", R, (m, m)))
+    gamma = as_positive_scalar("gamma", gamma)
+    k = as_positive_scalar("k", k)
+    K0 = as_matrix("K0", K0, (m, q))
+    h = int(half_width)
+    starts = np.asarray(data.starts)
+    if starts[0] - h < 0 or starts[-1] + data.steps + h > y.shape[0] - 1:
+        raise ShapeError(f"alg4: the data need {h} guard samples before the first and after the last group for the "
+                         f"finite-difference stencil; collect with guard >= {h}.")
+    idx = (starts[:, None] + np.arange(data.steps + 1)[None, :]).ravel()
+
+    def blocks(nu: int):
+        Y = output_derivatives(y, data.dt, nu, h)
+        rank, sv, _ = _numerical_rank(Y[idx], rank_tol)
+        return Y, rank, sv
+
+    if n_blocks is None:
+        nu = 1
+        Y, rank, sv = blocks(nu)
+        while rank < n and nu < n:
+            nu += 1
+            Y, rank, sv = blocks(nu)
+    else:
+        nu = int(n_blocks)
+        if nu < 1:
+            raise ShapeError(f"n_blocks must be >= 1, got {n_blocks}.")
+        Y, rank, sv = blocks(nu)
+    if rank < n:
+        raise NotPersistentlyExcitingError(
+            f"alg4: Y = [y; ...; y^({nu - 1})] spans only {rank} < n = {n} dimensions in the data (relative singular "
+            f"values {np.array2string(sv[:n + 1], precision=2)}): (A, C) is not observable with {nu} blocks or the "
+            "data are not exciting; add derivative blocks, probing noise, or use Algorithm 3."
+        )
+    if rank > n:
+        raise NotPersistentlyExcitingError(
+            f"alg4: Y = [y; ...; y^({nu - 1})] spans {rank} > n = {n} dimensions in the data (relative singular "
+            f"values {np.array2string(sv[:rank + 1], precision=2)}): the output derivatives contain input terms "
+            "(C A^j B u or C A^j D d), so Y = O x (4.45) does not hold. Use fewer derivative blocks (n_blocks) "
+            "or Algorithm 3 with state data."
+        )
+    Qhat = np.zeros((nu * q, nu * q))
+    Qhat[:q, :q] = k * np.eye(q)
+    Ft0 = np.zeros((m, nu * q))
+    Ft0[:, :q] = K0
+    if reduce:
+        scale = np.linalg.norm(Y[idx], axis=0)
+        scale[scale == 0] = 1.0
+        _, _, Vt = np.linalg.svd(Y[idx] / scale, full_matrices=False)
+        U, _ = np.linalg.qr(scale[:, None] * Vt[:n].T)  # orthonormal basis of the data span, (nu q, n)
+    else:
+        U = np.eye(nu * q)
+    Z = Y @ U
+    y0 = Y[starts[0]]
+    z0 = U.T @ y0
+    reg = _regressors(Z, np.asarray(data.u), np.asarray(data.d), starts, data.steps, data.dt)
+    Pz, Fz, Gz, hist, nunk = _policy_iteration(reg, U.T @ Qhat @ U, R, gamma, Ft0 @ U, np.outer(z0, z0),
+                                               who="alg4", tol=tol, max_iter=max_iter, rcond=rcond,
+                                               max_residual=max_residual)
+    for hh in hist:  # back to Y coordinates: F~ = F_z U', G~ = G_z U'
+        hh["F"] = hh["F"] @ U.T
+        hh["G"] = hh["G"] @ U.T
+    recs = _records(hist, lambda F_: F_, lambda G_: G_, None)
+    return LearningResult(method="alg4", F=frozen(Fz @ U.T), G=frozen(Gz @ U.T), P=frozen(U @ Pz @ U.T), K=None,
+                          N=None, iterations=len(hist), converged=True, history=recs, n_groups=data.n_groups,
+                          n_unknowns=nunk, ls_residual=hist[-1]["ls_residual"],
+                          ls_condition=hist[-1]["ls_condition"], n_blocks=nu, basis=frozen(U))
