@@ -84,6 +84,8 @@ FloatArray = NDArray[np.float64]
 ComplexArray = NDArray[np.complex128]
 
 _EPS = np.finfo(float).eps
+#: Relative residual sigma_min(Delta(s)) / scale below which a refined candidate is accepted as a root.
+_ACCEPT_RESIDUAL = 1e-9
 #: Largest collocation matrix (rows) that characteristic_roots builds per block.
 MAX_COLLOCATION_SIZE = 4000
 
@@ -727,23 +729,29 @@ class _Char:
 
 
 def _newton(ch: _Char, s0: complex, maxit: int = 100, mult: int = 1) -> tuple[complex, bool]:
-    """Newton on det Delta: ``s <- s - m / tr(Delta^-1 Delta')``.  Linear for multiple roots
-    (stops at the rounding floor); returns (best iterate, converged)."""
+    """Newton on det Delta: ``s <- s - m / tr(Delta^-1 Delta')``.
+
+    Quadratic for simple roots (or the right multiplicity ``m``), linear with
+    ratio ``(k-1)/k`` for a root of multiplicity ``k > m``; it stops at the
+    rounding floor (steps stop decreasing), which for a defective root of
+    multiplicity k is about ``eps^(1/k)`` - the root's own conditioning.
+    Returns (best iterate, diverged).
+    """
     s = complex(s0)
-    real = abs(s.imag) <= 0.0
+    real = s.imag == 0.0
     best_s, best_step = s, math.inf
     stalls = 0
     for _ in range(maxit):
         tr = ch.log_det_derivative(s)
         if tr == complex(np.inf):  # exactly singular: s is a root
-            return s, True
+            return s, False
         if not np.isfinite(tr) or tr == 0:
             break
         step = mult / tr
         if real:
             step = complex(step.real, 0.0)
         if abs(step) > 10.0 * (1.0 + abs(s0)):
-            return best_s, False
+            return best_s, True
         s = s - step
         a = abs(step)
         if a < best_step:
@@ -754,9 +762,8 @@ def _newton(ch: _Char, s0: complex, maxit: int = 100, mult: int = 1) -> tuple[co
             if stalls >= 4:
                 break
         if a <= 4 * _EPS * (1.0 + abs(s)):
-            return s, True
-    ok = best_step <= 1e-7 * (1.0 + abs(best_s))
-    return best_s, ok
+            return s, False
+    return best_s, False
 
 
 def _argument_principle(ch: _Char, c: complex, r: float, K: int = 64) -> float:
@@ -841,8 +848,8 @@ def _refine(ch: _Char, cand: ComplexArray, count: int) -> tuple[list[complex], i
         if tried > max_tries:
             break
         start = complex(c.real, 0.0) if abs(c.imag) <= 1e-9 * (1.0 + abs(c)) else c
-        z, ok = _newton(ch, start)
-        if not ok or abs(z - c) > 0.1 * (1.0 + abs(c)) or ch.rel_residual(z) > 1e-8:
+        z, diverged = _newton(ch, start)
+        if diverged or abs(z - c) > 0.1 * (1.0 + abs(c)) or ch.rel_residual(z) > _ACCEPT_RESIDUAL:
             dropped += 1
             continue
         if abs(z.imag) <= 1e-12 * (1.0 + abs(z)):
@@ -869,8 +876,8 @@ def _refine(ch: _Char, cand: ComplexArray, count: int) -> tuple[list[complex], i
             else int(round(m_est))
         if m < len(g):
             dropped += len(g) - m
-        zp, okp = _newton(ch, c, mult=m, maxit=40)
-        if not okp or abs(zp - c) > r:
+        zp, div = _newton(ch, c, mult=m, maxit=40)
+        if div or abs(zp - c) > r or ch.rel_residual(zp) > ch.rel_residual(c):
             zp = c
         if abs(zp.imag) <= 1e-12 * (1.0 + abs(zp)):
             zp = complex(zp.real, 0.0)
@@ -928,7 +935,7 @@ def _block_roots(
             f"a decoupled block of size {n} is too large for the collocation (needs n(M+1) <= "
             f"{MAX_COLLOCATION_SIZE} with M >= 4); raise uavgames.analysis.delay.MAX_COLLOCATION_SIZE."
         )
-    M = int(min(cap, max(10, math.ceil(6 + 0.5 * tau * s_norm))))
+    M = int(min(cap, max(10, math.ceil(4 + 0.1 * tau * s_norm))))
     prev: ComplexArray | None = None
     dropped = 0
     while True:
@@ -1004,7 +1011,7 @@ def rightmost_roots(
     candidates on ``det Delta`` (``s <- s - 1 / tr(Delta^-1 Delta')``),
     candidates that do not converge to a nearby root are dropped, and
     multiplicities are counted by the argument principle.  The number of
-    nodes starts at ``max(10, 6 + tau (||A0|| + ||A1||)/2)`` and grows by 1.5x
+    nodes starts at ``max(10, 4 + tau (||A0|| + ||A1||)/10)`` and grows by 1.5x
     until the refined rightmost roots agree to ``rtol`` between two levels.
     Decoupled diagonal blocks (e.g. the three axes of ``J^c``) are solved
     separately.  ``tau = 0`` gives ``eig(A0 + A1)`` (``eig(A0)`` if distributed).
