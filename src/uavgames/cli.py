@@ -85,6 +85,35 @@ def run(
 
 
 @app.command()
+def analyze(
+    scenario: str = typer.Argument(..., help="Formation scenario file or built-in name."),
+    model: Optional[str] = typer.Option(None, "--model", help="seed (2.48)/(2.52) or physical (per-link); "
+                                        "default: seed if the scenario enables seed_form, else physical."),
+    set_: list[str] = typer.Option([], "--set", help="Override a field: dotted.key=value."),
+    as_json: bool = typer.Option(False, "--json", help="Print one JSON object."),
+) -> None:
+    """Delay-stability certificates of a formation: Theorems 2-4, exact roots, delay margin."""
+    from uavgames.analyze import analyze_formation
+    from uavgames.io.scenario import load_scenario
+
+    try:
+        out = analyze_formation(load_scenario(scenario, set_), model)
+    except UavgamesError as exc:
+        _fail(exc, as_json)
+        return
+    if as_json:
+        print(json.dumps(out))
+        return
+    table = Table(title=f"{out['scenario']}: {out['model']}")
+    table.add_column("quantity")
+    table.add_column("value")
+    for k, v in out.items():
+        if k not in ("scenario", "model"):
+            table.add_row(k, json.dumps(v) if isinstance(v, (dict, list)) else str(v))
+    Console().print(table)
+
+
+@app.command()
 def scenarios() -> None:
     """List the built-in scenarios."""
     from uavgames.io.scenario import builtin_names, load_scenario
