@@ -157,6 +157,76 @@ def row_fig6_vs_fig7() -> Row:
                HOLDS if same else DIFFERS)
 
 
+def row_theorem2() -> Row:
+    from uavgames.analysis.delay import theorem2
+    from uavgames.graphs import Digraph
+
+    g = BacksteppingGains()
+    cases = {"2.58": ([[0, 1, 0], [1, 0, 1], [0, 1, 0]], [1, 0, 0]), "2.59": ([[0, 0, 0], [1, 0, 0], [0, 1, 0]], [1, 0, 0]),
+             "2.60": ([[0, 0], [1, 0]], [1, 0])}
+    res = {k: theorem2(Digraph(A, p), g) for k, (A, p) in cases.items()}
+    ok = all(r.hurwitz and r.lg_nonsingular_m_matrix for r in res.values())
+    ours = ", ".join(f"({k}) max Re eig J^c = {r.max_real_eig:.3f}" for k, r in res.items())
+    return Row("Theorem 2 on the seed's graphs", "L+G nonsingular M-matrix => J^c (2.46) Hurwitz", ours,
+               "eig(L+G) all in the open RHP: " + ", ".join(f"{k}: {r.lg_nonsingular_m_matrix}"
+                                                             for k, r in res.items()), HOLDS if ok else FAILS)
+
+
+def row_theorem3() -> Row:
+    """Theorem 3 on the seed's own delay experiment (2.59, tau = 2 s, beta = 1)."""
+    from uavgames.analyze import analyze_formation
+    from uavgames.pipeline import seed_form_run
+
+    scn = load_scenario("formation-directed-delay")
+    a = analyze_formation(scn, "seed")
+    dde = seed_form_run(scn, _run_builtin("formation-directed-delay")[1])
+    nrm = np.linalg.norm(dde.x, axis=1)
+    stable = a["stable_at_tau"]
+    return Row("Theorem 3: (2.48) with (2.59), beta = 1, tau = 2 s (section 2.4.3.3, Fig. 8)",
+               "stable independent of delay for beta in (-1, 1]",
+               f"sup_w rho = {a['sup_rho']:.4f} ({'>' if a['sup_rho'] > 1 else '<='} 1), largest certified beta = {a['beta_max_delay_independent']:.4f}; "
+               f"delay margin {a['delay_margin_s']:.3f} s; rightmost root at tau = 2 s: "
+               f"{a['rightmost_roots'][0][0]:+.4f} {a['rightmost_roots'][0][1]:+.4f}j",
+               f"time-domain (2.48) from the scenario's initial error: |x| {nrm[0]:.2f} -> {nrm[-1]:.3g} in "
+               f"{dde.t[-1]:.0f} s", HOLDS if stable else FAILS)
+
+
+def row_fig8_physical() -> Row:
+    """The 2 s delay with the physical link model (own state undelayed) on the quadrotors."""
+    from uavgames.analyze import analyze_formation
+
+    a = analyze_formation(load_scenario("formation-directed-delay"), "physical")
+    res, _ = _run_builtin("formation-directed-delay")
+    m = res.metrics
+    ok = res.exit_reason.value == "finished" and a["stable_at_tau"] and m["worst_final_formation_error_m"] < 0.01
+    margin = "none (delay-independent)" if a["delay_margin_s"] is None else f"{a['delay_margin_s']:.3f} s"
+    return Row("Fig. 8 with physical links: (2.59), every received state 2 s late",
+               "formation stable with a 2 s delay",
+               f"delay margin {margin}; rightmost root {a['rightmost_roots'][0][0]:+.4f} "
+               f"{a['rightmost_roots'][0][1]:+.4f}j",
+               f"quadrotor run ({res.exit_reason.value}): worst rms formation error "
+               f"{m['worst_rms_formation_error_m']:.3f} m, final {m['worst_final_formation_error_m']:.2e} m",
+               HOLDS if ok else FAILS)
+
+
+def row_theorem4() -> Row:
+    """Theorem 4's LMI (2.57) as printed, against the exact distributed-delay margin
+    and a corrected (Jensen) Lyapunov-Krasovskii LMI."""
+    from uavgames.analysis.delay import delay_margin, formation_matrix, lmi_corrected, lmi_seed
+    from uavgames.graphs import Digraph
+
+    J = formation_matrix(Digraph([[0, 0, 0], [1, 0, 0], [0, 1, 0]], [1, 0, 0]), BacksteppingGains())
+    r = lmi_seed(J, beta=1.0)
+    corr = lmi_corrected(J, J, 0.5)
+    m = delay_margin(J, J, distributed=True)
+    return Row("Theorem 4 LMI (2.57) for (2.52) with (2.59), beta = 1", "LMI feasible => (2.52) asymptotically stable",
+               f"LMI (2.57) feasible: {r.feasible} (clarabel '{r.status}'); its block [[bS, PJ], [J'P, -bS]] has "
+               "bS > 0 on the diagonal, so it can never be negative definite",
+               f"exact distributed-delay margin {m.tau:.3f} s; corrected LK LMI at tau = 0.5 s: "
+               f"feasible {corr.feasible} ('{corr.status}')",
+               FAILS if not r.feasible else HOLDS)
+
+
 EXPERIMENTS: dict[str, Callable[[], Row]] = {
     "error-matrix": row_error_matrix,
     "hover": row_hover,
@@ -169,6 +239,10 @@ EXPERIMENTS: dict[str, Callable[[], Row]] = {
     "fig6-vs-fig7": row_fig6_vs_fig7,
     "formation-2uav-circle": lambda: _row_formation("formation-2uav-circle", "Figs 13, 15"),
     "formation-2uav-figure8": lambda: _row_formation("formation-2uav-figure8", "Figs 12, 14"),
+    "theorem2": row_theorem2,
+    "theorem3-delay": row_theorem3,
+    "fig8-physical": row_fig8_physical,
+    "theorem4-lmi": row_theorem4,
 }
 
 
