@@ -26,6 +26,10 @@ app = typer.Typer(add_completion=False, no_args_is_help=True,
                   help="Multi-UAV distributed control and differential games (seed reproduction and design).")
 err_console = Console(stderr=True)
 
+from uavgames.hinf.cli import app as _hinf_app  # noqa: E402  (sub-command group `uavgames hinf`)
+
+app.add_typer(_hinf_app, name="hinf", help="H-infinity static output-feedback design (seed chapter 4).")
+
 
 def _fail(exc: Exception, as_json: bool) -> None:
     if as_json:
@@ -77,7 +81,7 @@ def run(
     table.add_column("metric")
     table.add_column("value", justify="right")
     for k, v in summary["metrics"].items():
-        table.add_row(k, f"{v:.6g}")
+        table.add_row(k, ", ".join(f"{x:.6g}" for x in v) if isinstance(v, list) else f"{v:.6g}")
     Console().print(table)
     Console().print(summary["message"])
     for p in summary["outputs"]:

@@ -18,7 +18,7 @@ import numpy as np
 from uavgames.control.attitude import AttitudePID
 from uavgames.control.backstepping import BacksteppingGains
 from uavgames.control.trajectory import Hover, SeedPath, Takeoff
-from uavgames.io.scenario import FormationScenario, Scenario
+from uavgames.io.scenario import FormationScenario, HinfScenario, Scenario
 from uavgames.models.layout import EULER, N_STATE, OMEGA, POS, VEL
 from uavgames.models.quadrotor import QuadrotorParams
 from uavgames.sim.metrics import formation_metrics, tracking_metrics
@@ -185,7 +185,47 @@ def write_outputs(result: SimResult, scn, out_dir: Path, names: list[str] | None
     return [str(p) for p in paths]
 
 
-def run_scenario(scn, out_dir: Path | None = None, progress=None) -> RunOutput:
+@dataclass
+class HinfRunOutput:
+    """Outcome of the F-16 study (no time simulation of quadrotors)."""
+
+    scenario: str
+    metrics: dict
+    outputs: list[str] = field(default_factory=list)
+
+    def summary(self) -> dict:
+        return {"scenario": self.scenario, "exit_reason": "finished", "message": "all chapter-4 designs computed",
+                "metrics": self.metrics, "outputs": self.outputs}
+
+
+def run_hinf(scn: HinfScenario, out_dir: Path | None = None) -> HinfRunOutput:
+    """Every chapter-4 method on the F-16, certificates as metrics, Figs 20-25 as PNGs."""
+    from uavgames.hinf.f16_run import f16_run
+    from uavgames.hinf.figures import write_f16_figures
+
+    run = f16_run(t_final=scn.t_final, dt=scn.dt, seed=scn.seed)
+    metrics: dict = {}
+    for name in ("nash", "alg1", "alg2", "alg3", "alg4"):
+        d = getattr(run, name)
+        c = d.certificate
+        metrics[f"{name}_max_real_eig"] = float(c.max_real_eig)
+        metrics[f"{name}_stable_worst_case"] = float(c.stable_worst_case)
+        metrics[f"{name}_iterations"] = float(len(d.history))
+    metrics["alg3_max_abs_gain_error_vs_nash"] = float(np.max(np.abs(run.alg3.K - run.nash.K)))
+    metrics["alg4_final_state_gain_error"] = float(run.alg4_error[-1])
+    outputs: list[str] = []
+    if out_dir is not None:
+        out_dir = Path(out_dir)
+        outputs = [str(p) for p in write_f16_figures(run, out_dir)]
+        summary = out_dir / f"{scn.name}-summary.json"
+        summary.write_text(json.dumps({"scenario": scn.name, "metrics": metrics}, indent=2))
+        outputs.append(str(summary))
+    return HinfRunOutput(scn.name, metrics, outputs)
+
+
+def run_scenario(scn, out_dir: Path | None = None, progress=None):
+    if isinstance(scn, HinfScenario):
+        return run_hinf(scn, out_dir)
     res, b = simulate_scenario(scn, progress=progress)
     names = getattr(b, "names", None)
     outputs = write_outputs(res, scn, out_dir, names) if out_dir is not None else []

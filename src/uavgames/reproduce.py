@@ -246,6 +246,16 @@ EXPERIMENTS: dict[str, Callable[[], Row]] = {
 }
 
 
+def _register_chapter4() -> None:
+    from uavgames.hinf.reproduce_rows import EXPERIMENTS as CH4
+
+    for key, fn in CH4.items():
+        EXPERIMENTS[key] = (lambda fn=fn: Row(**fn()))
+
+
+_register_chapter4()
+
+
 def run_rows(only: list[str] | None = None, progress=None) -> list[Row]:
     """Run the named experiments (all by default); ``progress(fraction)`` after each row."""
     names = list(EXPERIMENTS) if not only else only

@@ -42,6 +42,7 @@ imaginary part first) and repeated according to multiplicity.
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -361,6 +362,31 @@ def _blocks(A0: FloatArray, A1: FloatArray) -> list[_Block]:
 # =============================================================================
 # frequency sweeps
 # =============================================================================
+class _CommutingSweep:
+    """``rho((j w I - J)^-1 beta J) = |beta| max_k |mu_k / (j w - mu_k)|`` by spectral mapping
+    (``mu_k`` the eigenvalues of ``J``).  Exact for ``A1 = beta J``, and unlike the
+    eigenvalues of the matrix ``(j w I - J)^-1 J`` it does not amplify the rounding of a
+    defective ``J`` near ``w -> 0`` (where ``rho -> |beta|``)."""
+
+    def __init__(self, J: FloatArray, beta: float) -> None:
+        self.mu = np.linalg.eigvals(J)
+        self.beta = abs(beta)
+        self.norm0 = float(np.linalg.norm(J, 2))
+        self.norm1 = self.beta * self.norm0
+        self.r = self.mu.size if self.beta > 0 else 0
+
+    def omega_hi(self) -> float:
+        return 1.05 * (self.norm0 + self.norm1) + 1e-12
+
+    def rho(self, w: float) -> float:
+        if self.r == 0:
+            return 0.0
+        d = 1j * w - self.mu
+        if np.any(d == 0):
+            return math.inf
+        return float(self.beta * np.max(np.abs(self.mu / d)))
+
+
 class _Sweep:
     """Eigenvalues ``mu(w)`` whose unit modulus marks an imaginary-axis root ``s = j w``.
 
@@ -432,7 +458,7 @@ def _grid(w_lo: float, w_hi: float, n_grid: int) -> FloatArray:
     return np.geomspace(w_lo, w_hi, n_grid)
 
 
-def _sup_over_omega(sw: _Sweep, w_lo: float, w_hi: float, n_grid: int) -> tuple[float, float]:
+def _sup_over_omega(sw: _Sweep | _CommutingSweep, w_lo: float, w_hi: float, n_grid: int) -> tuple[float, float]:
     """max over w in [w_lo, w_hi] of rho(w): log grid + bounded Brent around the best local maxima."""
     ws = _grid(w_lo, w_hi, n_grid)
     vals = np.array([sw.rho(w) for w in ws])
@@ -519,7 +545,7 @@ class SupRhoResult:
         }
 
 
-def _omega_range(sweeps: list[_Sweep], w_lo: float | None, w_hi: float | None) -> tuple[float, float]:
+def _omega_range(sweeps: list, w_lo: float | None, w_hi: float | None) -> tuple[float, float]:
     hi = max([s.omega_hi() for s in sweeps] + [1e-12]) if w_hi is None else float(w_hi)
     lo = 1e-6 * hi if w_lo is None else float(w_lo)
     if not (0 < lo < hi) or not math.isfinite(hi):
@@ -547,6 +573,10 @@ def sup_rho(
     A1 : array_like, shape (n, n), optional
         Delayed-state matrix before the gain; default ``J`` (seed form 2.48).
         Pass the ``A1`` of :func:`physical_delay_matrices` for the link model.
+        When omitted, ``rho`` is evaluated by spectral mapping,
+        ``|beta| max_k |mu_k / (j w - mu_k)|`` over the eigenvalues ``mu_k``
+        of ``J`` (exact, since ``A1 = beta J`` commutes with ``J``); otherwise
+        from the eigenvalues of ``C (j w I - A0)^-1 B`` with ``beta A1 = B C``.
     n_grid : int, default 400
         Log-spaced frequencies on ``[omega_min, omega_max]``; the best local
         maxima are refined by bounded scalar optimisation.
@@ -568,14 +598,17 @@ def sup_rho(
         raise ValueError("n_grid must be at least 8")
     A1b = beta * base
     blocks = _blocks(A0, A1b)
-    sweeps = [_Sweep(b.A0, b.A1, distributed=False) for b in blocks]
+    if A1 is None:
+        sweeps: list = [_CommutingSweep(b.A0, beta) for b in blocks]
+    else:
+        sweeps = [_Sweep(b.A0, b.A1, distributed=False) for b in blocks]
     lo, hi = _omega_range(sweeps, omega_min, omega_max)
     pos_max, w_peak = 0.0, 0.0
     for sw in sweeps:
         v, w = _sup_over_omega(sw, lo, hi, n_grid)
         if v > pos_max:
             pos_max, w_peak = v, w
-    lim0 = _rho_at_zero(A0, A1b)
+    lim0 = abs(beta) if A1 is None else _rho_at_zero(A0, A1b)  # (-J)^-1 beta J = -beta I
     a0_h = spectral_abscissa(A0) < 0
     sum_h = spectral_abscissa(A0 + A1b) < 0
     if lim0 >= pos_max:
@@ -648,7 +681,7 @@ def beta_max_delay_independent(
     BetaMaxResult
     """
     A0 = as_square("J", J)
-    base = A0 if A1 is None else _pair(A0, A1)[1]
+    base = None if A1 is None else _pair(A0, A1)[1]
     if spectral_abscissa(A0) >= 0:
         return BetaMaxResult(0.0, math.inf, 0.0, False, False, "none (J is not Hurwitz)")
     r = sup_rho(A0, 1.0, A1=base, n_grid=n_grid)
@@ -728,14 +761,16 @@ class _Char:
         return float(np.linalg.svd(D, compute_uv=False)[-1] / scale)
 
 
-def _newton(ch: _Char, s0: complex, maxit: int = 100, mult: int = 1) -> tuple[complex, bool]:
+def _newton(ch: _Char, s0: complex, maxit: int = 100, mult: int = 1,
+            max_drift: float = math.inf) -> tuple[complex, bool, float]:
     """Newton on det Delta: ``s <- s - m / tr(Delta^-1 Delta')``.
 
     Quadratic for simple roots (or the right multiplicity ``m``), linear with
     ratio ``(k-1)/k`` for a root of multiplicity ``k > m``; it stops at the
     rounding floor (steps stop decreasing), which for a defective root of
     multiplicity k is about ``eps^(1/k)`` - the root's own conditioning.
-    Returns (best iterate, diverged).
+    Returns (best iterate, diverged, last accepted step size); ``diverged`` is
+    also set when an iterate moves farther than ``max_drift`` from ``s0``.
     """
     s = complex(s0)
     real = s.imag == 0.0
@@ -744,15 +779,17 @@ def _newton(ch: _Char, s0: complex, maxit: int = 100, mult: int = 1) -> tuple[co
     for _ in range(maxit):
         tr = ch.log_det_derivative(s)
         if tr == complex(np.inf):  # exactly singular: s is a root
-            return s, False
+            return s, False, 0.0
         if not np.isfinite(tr) or tr == 0:
             break
         step = mult / tr
         if real:
             step = complex(step.real, 0.0)
         if abs(step) > 10.0 * (1.0 + abs(s0)):
-            return best_s, True
+            return best_s, True, best_step
         s = s - step
+        if abs(s - s0) > max_drift:
+            return best_s, True, best_step
         a = abs(step)
         if a < best_step:
             best_step, best_s = a, s
@@ -762,24 +799,39 @@ def _newton(ch: _Char, s0: complex, maxit: int = 100, mult: int = 1) -> tuple[co
             if stalls >= 4:
                 break
         if a <= 4 * _EPS * (1.0 + abs(s)):
-            return s, False
-    return best_s, False
+            return s, False, a
+    return best_s, False, best_step
 
 
-def _argument_principle(ch: _Char, c: complex, r: float, K: int = 64) -> float:
-    """Number of zeros of det Delta inside the circle |s - c| = r (as a float; nan if unreliable)."""
+def _contour_moments(ch: _Char, c: complex, r: float, K: int = 64) -> tuple[float, complex, float]:
+    """Zero count ``m``, centroid of the zeros of ``det Delta`` inside ``|s - c| = r``, and an error estimate.
+
+    ``m = (1/2 pi j) \\oint tr(Delta^-1 Delta') ds`` and
+    ``sum = (1/2 pi j) \\oint s tr(Delta^-1 Delta') ds`` by the trapezoid rule
+    (exponentially accurate for these analytic periodic integrands; the error
+    estimate is the change from K/2 to K points).  The integrand is evaluated
+    at distance ``r`` from the zeros, so the centroid ``sum / m`` of a
+    multiple (even defective) root is accurate where Newton stalls at
+    ``eps^(1/m)``.  Returns ``(nan, nan, inf)`` when unreliable.
+    """
     th = 2 * np.pi * np.arange(K) / K
-    acc = 0j
-    for t in th:
+    t0 = np.zeros(K, dtype=complex)
+    t1 = np.zeros(K, dtype=complex)
+    for k, t in enumerate(th):
         e = np.exp(1j * t)
-        tr = ch.log_det_derivative(c + r * e)
+        z = c + r * e
+        tr = ch.log_det_derivative(z)
         if not np.isfinite(tr):
-            return math.nan
-        acc += tr * e
-    m = acc * r / K
-    if abs(m.imag) > 0.25:
-        return math.nan
-    return float(m.real)
+            return math.nan, complex(math.nan), math.inf
+        t0[k] = tr * e
+        t1[k] = tr * e * z
+    m0 = t0.sum() * r / K
+    if abs(m0.imag) > 0.25 or abs(m0.real - round(m0.real)) > 0.25 or round(m0.real) < 1:
+        return math.nan, complex(math.nan), math.inf
+    m = float(round(m0.real))
+    m1 = t1.sum() * r / K
+    m1_half = t1[::2].sum() * 2 * r / K
+    return m, complex(m1 / m), float(abs(m1 - m1_half) / m)
 
 
 def _generator(A0: FloatArray, A1: FloatArray, tau: float, M: int, distributed: bool) -> FloatArray:
@@ -803,36 +855,18 @@ def _generator(A0: FloatArray, A1: FloatArray, tau: float, M: int, distributed: 
     return G
 
 
-def _group(roots: list[complex], tol: float) -> list[list[complex]]:
-    groups: list[list[complex]] = []
-    for z in roots:
-        for g in groups:
-            if min(abs(z - w) for w in g) <= tol * (1.0 + abs(z)):
-                g.append(z)
-                break
-        else:
-            groups.append([z])
-    # merge groups that became close through chaining
-    merged = True
-    while merged:
-        merged = False
-        for i in range(len(groups)):
-            for j in range(i + 1, len(groups)):
-                if min(abs(a - b) for a in groups[i] for b in groups[j]) <= tol * (1.0 + abs(groups[i][0])):
-                    groups[i].extend(groups.pop(j))
-                    merged = True
-                    break
-            if merged:
-                break
-    return groups
-
-
 def _refine(ch: _Char, cand: ComplexArray, count: int) -> tuple[list[complex], int]:
     """Newton-refine collocation eigenvalues (right to left) until ``count`` accepted roots
     are safely known; drop candidates that do not converge to a root nearby; fix
-    multiplicities by the argument principle.  Returns (roots, number dropped)."""
+    multiplicities and clustered roots by contour integrals.
+
+    Only the closed upper half plane is refined; the lower half is its mirror
+    image (``A0``, ``A1`` are real), so the output is exactly
+    conjugate-symmetric.  Returns (roots, number of candidates dropped).
+    """
     order = np.argsort(-cand.real, kind="stable")
-    acc: list[complex] = []
+    acc: list[tuple[complex, float]] = []  # (root with Im >= 0, last relative Newton step)
+    n_found = 0  # roots represented by acc (a complex one stands for its pair)
     dropped = 0
     tried = 0
     max_tries = 6 * count + 40
@@ -840,49 +874,98 @@ def _refine(ch: _Char, cand: ComplexArray, count: int) -> tuple[list[complex], i
         c = complex(cand[i])
         if c.imag < -1e-9 * (1.0 + abs(c)):
             continue  # handled by its conjugate
-        if len(acc) >= count + 2:
-            kth = sorted((z.real for z in acc), reverse=True)[count + 1]
+        if n_found >= count:
+            kth = sorted((z.real for z, _ in acc), reverse=True)[min(count, len(acc)) - 1]
             if c.real < kth - 0.05 * (1.0 + abs(kth)):
                 break
         tried += 1
         if tried > max_tries:
             break
         start = complex(c.real, 0.0) if abs(c.imag) <= 1e-9 * (1.0 + abs(c)) else c
-        z, diverged = _newton(ch, start)
-        if diverged or abs(z - c) > 0.1 * (1.0 + abs(c)) or ch.rel_residual(z) > _ACCEPT_RESIDUAL:
+        drift = 0.1 * (1.0 + abs(c))
+        z, diverged, step = _newton(ch, start, max_drift=drift)
+        if diverged or abs(z - c) > drift or ch.rel_residual(z) > _ACCEPT_RESIDUAL:
             dropped += 1
             continue
-        if abs(z.imag) <= 1e-12 * (1.0 + abs(z)):
-            acc.append(complex(z.real, 0.0))
-        else:
-            acc.append(z)
-            acc.append(z.conjugate())
-    # multiplicities
-    groups = _group(acc, 1e-4)
-    out: list[complex] = []
-    centers = [np.mean(g) for g in groups]
+        if z.imag < 0:
+            z = z.conjugate()
+        if z.imag <= 1e-12 * (1.0 + abs(z)):
+            z = complex(z.real, 0.0)
+        acc.append((z, step))
+        n_found += 1 if z.imag == 0 else 2
+    # clusters: multiple roots, or two candidates that found the same root
+    zs = [z for z, _ in acc]
+    groups = _group_idx(zs, 1e-4)
+    centers = [complex(np.mean([zs[k] for k in g])) for g in groups]
+    upper: list[complex] = []
     for gi, g in enumerate(groups):
+        members = [zs[k] for k in g]
         if len(g) == 1:
-            out.append(g[0])
+            upper.append(members[0])
             continue
-        c = complex(np.mean(g))
-        spread = max(abs(z - c) for z in g)
+        c = centers[gi]
+        spread = max(abs(z - c) for z in members)
         others = [abs(c - centers[j]) for j in range(len(groups)) if j != gi]
-        r = max(10 * spread, 1e-3 * (1.0 + abs(c)))
-        if others:
-            r = min(r, 0.4 * min(others))
-        m_est = _argument_principle(ch, c, r) if r > 0 else math.nan
-        m = len(g) if not math.isfinite(m_est) or abs(m_est - round(m_est)) > 0.25 or round(m_est) < 1 \
-            else int(round(m_est))
-        if m < len(g):
-            dropped += len(g) - m
-        zp, div = _newton(ch, c, mult=m, maxit=40)
-        if div or abs(zp - c) > r or ch.rel_residual(zp) > ch.rel_residual(c):
-            zp = c
-        if abs(zp.imag) <= 1e-12 * (1.0 + abs(zp)):
-            zp = complex(zp.real, 0.0)
-        out.extend([zp] * m)
+        others += [abs(c - w.conjugate()) for w in centers if abs(c - w.conjugate()) > 0]
+        # the largest safe circle first: at distance r from a defective root of multiplicity k,
+        # cond(Delta) ~ r^-k, so a wider circle gives a more accurate centroid
+        rmax = 0.4 * min(others) if others else math.inf
+        radii = [min(f * (1.0 + abs(c)), rmax) for f in (0.1, 0.03, 0.01)]
+        radii = sorted({r for r in radii if r > 2 * spread}, reverse=True)
+        m, centroid = math.nan, complex(math.nan)
+        for r in radii:
+            mr, cr, err = _contour_moments(ch, c, r)
+            if mr == len(g) and err <= 1e-10 * (1.0 + abs(c)):
+                m, centroid = mr, cr
+                break
+        if not math.isfinite(m):
+            r = min(max(10 * spread, 1e-3 * (1.0 + abs(c))), rmax)
+            m, centroid, _ = _contour_moments(ch, c, r) if r > 0 else (math.nan, complex(math.nan), 0.0)
+        if not math.isfinite(m):
+            upper.extend(members)
+            continue
+        mi = int(m)
+        if mi == len(g):
+            # close but distinct simple roots? (each alone in a small circle of its own)
+            sep = min(abs(a - b) for ia, a in enumerate(members) for b in members[ia + 1:])
+            if sep > 1e-7 * (1.0 + abs(c)) and all(
+                _contour_moments(ch, z, 0.3 * sep)[0] == 1.0 for z in members
+            ):
+                upper.extend(members)
+                continue
+        if mi < len(g):
+            dropped += len(g) - mi
+        root = centroid
+        if abs(root.imag) <= 1e-12 * (1.0 + abs(root)):
+            root = complex(root.real, 0.0)
+        upper.extend([root] * mi)
+    out: list[complex] = []
+    for z in upper:
+        out.append(z)
+        if z.imag != 0:
+            out.append(z.conjugate())
     return out, dropped
+
+
+def _group_idx(zs: list[complex], tol: float) -> list[list[int]]:
+    """Single-linkage clusters (indices) of points closer than ``tol (1 + |z|)``."""
+    n = len(zs)
+    parent = list(range(n))
+
+    def find(i: int) -> int:
+        while parent[i] != i:
+            parent[i] = parent[parent[i]]
+            i = parent[i]
+        return i
+
+    for i in range(n):
+        for j in range(i + 1, n):
+            if abs(zs[i] - zs[j]) <= tol * (1.0 + abs(zs[i])):
+                parent[find(i)] = find(j)
+    groups: dict[int, list[int]] = {}
+    for i in range(n):
+        groups.setdefault(find(i), []).append(i)
+    return list(groups.values())
 
 
 def _match_err(a: ComplexArray, b: ComplexArray) -> float:
@@ -1102,10 +1185,17 @@ class DelayMarginResult:
         }
 
 
-def _unit_crossings(sw: _Sweep, ws: FloatArray) -> list[tuple[float, complex]]:
-    """Frequencies where an eigenvalue of the sweep matrix has modulus 1, with that eigenvalue."""
+#: A crossing whose eigenvalue modulus stays within this of 1 across its grid bracket is not
+#: resolved above rounding (e.g. a defective eigenvalue hugging the unit circle as w -> 0 in the
+#: boundary case beta = 1); it is reported as marginal, not as a crossing.
+MARGINAL_MODULUS = 1e-6
+
+
+def _unit_crossings(sw: _Sweep, ws: FloatArray) -> tuple[list[tuple[float, complex]], list[float]]:
+    """Frequencies where an eigenvalue of the sweep matrix has modulus 1, with that eigenvalue;
+    and the frequencies of unresolved (marginal) brackets."""
     if sw.r == 0:
-        return []
+        return [], []
     cache: dict[float, ComplexArray] = {}
 
     def eig(w: float) -> ComplexArray:
@@ -1121,6 +1211,7 @@ def _unit_crossings(sw: _Sweep, ws: FloatArray) -> list[tuple[float, complex]]:
         return float(np.min(np.abs(np.abs(mu) - 1.0))) if mu.size else math.inf
 
     found: list[tuple[float, complex]] = []
+    marginal: list[float] = []
 
     def record(w: float) -> None:
         mu = eig(w)
@@ -1140,14 +1231,27 @@ def _unit_crossings(sw: _Sweep, ws: FloatArray) -> list[tuple[float, complex]]:
         bisect(lo, mid, clo, cm, depth + 1)
         bisect(mid, hi, cm, chi, depth + 1)
 
+    def resolved(wa: float, wb: float, ca: int, cb: int) -> bool:
+        """The eigenvalue(s) that cross (ranks min(ca,cb)..max(ca,cb)-1 by modulus) leave the
+        unit circle by more than MARGINAL_MODULUS at one end of the bracket."""
+        ma = np.sort(np.abs(eig(wa)))[::-1]
+        mb = np.sort(np.abs(eig(wb)))[::-1]
+        ks = range(min(ca, cb), max(ca, cb))
+        return any(max(abs(ma[k] - 1.0), abs(mb[k] - 1.0)) > MARGINAL_MODULUS for k in ks)
+
     counts = [count(float(w)) for w in ws]
     dists = [dist(float(w)) for w in ws]
     for i in range(len(ws) - 1):
-        bisect(float(ws[i]), float(ws[i + 1]), counts[i], counts[i + 1])
+        if counts[i] == counts[i + 1]:
+            continue
+        if resolved(float(ws[i]), float(ws[i + 1]), counts[i], counts[i + 1]):
+            bisect(float(ws[i]), float(ws[i + 1]), counts[i], counts[i + 1])
+        else:
+            marginal.append(float(math.sqrt(ws[i] * ws[i + 1])))
     # tangencies / double crossings inside one grid interval
     for i in range(1, len(ws) - 1):
         if counts[i - 1] == counts[i] == counts[i + 1] and dists[i] <= dists[i - 1] and dists[i] <= dists[i + 1] \
-                and dists[i] < 0.05:
+                and dists[i] < 0.05 and min(dists[i - 1], dists[i + 1]) > MARGINAL_MODULUS:
             lo, hi = math.log(ws[i - 1]), math.log(ws[i + 1])
             res = minimize_scalar(lambda u: dist(math.exp(u)), bounds=(lo, hi), method="bounded",
                                   options={"xatol": 1e-12})
@@ -1158,7 +1262,41 @@ def _unit_crossings(sw: _Sweep, ws: FloatArray) -> list[tuple[float, complex]]:
                 bisect(wm, float(ws[i + 1]), cm, counts[i + 1])
             elif dist(wm) < 1e-9:
                 record(wm)
-    return found
+    return found, marginal
+
+
+def _polish_crossing(A0: FloatArray, A1: FloatArray, dist: bool, tau0: float, w0: float) -> tuple[float, float]:
+    """Refine a crossing ``(tau0, w0)`` by a secant iteration on ``Re s(tau) = 0``.
+
+    ``s(tau)`` is the centroid of the roots inside a small circle around
+    ``j w0`` (contour integrals, so a multiple or defective root - e.g. the
+    directed chain (2.59), where ``L + G`` is a Jordan block - is as accurate
+    as a simple one).  Returns the input when the iteration does not settle.
+    """
+    if w0 <= 0 or not math.isfinite(tau0) or tau0 <= 0:
+        return tau0, w0
+    r = 1e-3 * (1.0 + w0)
+
+    def root(t: float, c: complex) -> complex:
+        m, z, _ = _contour_moments(_Char(A0, A1, t, dist), c, r)
+        return z if math.isfinite(m) else complex(math.nan)
+
+    t0, t1 = tau0, tau0 * (1 + 1e-6)
+    z0 = root(t0, 1j * w0)
+    z1 = root(t1, z0) if np.isfinite(z0) else complex(math.nan)
+    for _ in range(12):
+        if not (np.isfinite(z0) and np.isfinite(z1)) or z1.real == z0.real:
+            break
+        t2 = t1 - z1.real * (t1 - t0) / (z1.real - z0.real)
+        if not (0 < t2 and abs(t2 - tau0) <= 1e-2 * tau0):
+            break
+        z2 = root(t2, z1)
+        t0, z0, t1, z1 = t1, z1, t2, z2
+        if np.isfinite(z1) and abs(t1 - t0) <= 1e-13 * t1:
+            break
+    if np.isfinite(z1) and abs(z1.real) <= 1e-9 * (1.0 + abs(z1)) and abs(t1 - tau0) <= 1e-2 * tau0:
+        return float(t1), float(abs(z1.imag))
+    return tau0, w0
 
 
 def _alpha(A0: FloatArray, A1: FloatArray, tau: float, distributed: bool) -> float:
@@ -1189,8 +1327,14 @@ def delay_margin(
     The frequencies with ``|mu| = 1`` are bracketed on a log grid over
     ``[omega_min, omega_max]`` (``omega_max`` is a bound beyond which
     ``|mu| < 1``) by changes in the number of eigenvalues outside the unit
-    circle, then bisected to 1e-13; tangencies are searched at local minima of
-    ``min ||mu| - 1|``.  The smallest candidate is checked with
+    circle, then bisected to 1e-13 (a bracket across which the crossing
+    eigenvalue's modulus stays within ``MARGINAL_MODULUS`` = 1e-6 of 1 is not
+    resolved above rounding and is only mentioned in ``message``: this is
+    the boundary case ``beta = 1`` with a defective ``J`` whose eigenvalues
+    are real); tangencies are searched at local minima of
+    ``min ||mu| - 1|``.  The eight smallest crossings are polished by a secant
+    iteration on the real part of the root near ``j w`` (contour-integral
+    centroid, robust for multiple roots).  The smallest candidate is checked with
     :func:`rightmost_roots` at ``tau (1 -+ 2e-3)``; if the system is not
     stable just below it, the margin is recomputed by scanning the rightmost
     root on ``[0, tau]`` and bisecting (``method = 'scan'``).
@@ -1215,10 +1359,17 @@ def delay_margin(
     lo, hi = _omega_range(sweeps, omega_min, omega_max)
     ws = _grid(lo, hi, n_grid)
     cands: list[tuple[float, float]] = []
+    marginal: list[float] = []
     for sw in sweeps:
-        for w, mu in _unit_crossings(sw, ws):
+        found, marg = _unit_crossings(sw, ws)
+        marginal.extend(marg)
+        for w, mu in found:
             th = float(np.angle(mu)) % (2 * np.pi)
             cands.append((th / w, w))
+    note = ""
+    if marginal:
+        note = (f"; {len(marginal)} unresolved near-unit-modulus bracket(s) at w <= {max(marginal):.3g} rad/s "
+                f"(|mu| within {MARGINAL_MODULUS:g} of 1, rounding level: a boundary case) were not counted")
     if dist:
         # real roots through s = 0: det(A0 + tau A1) = 0, tau > 0
         with np.errstate(all="ignore"):
@@ -1227,10 +1378,12 @@ def delay_margin(
             if np.isfinite(t) and abs(t.imag) <= 1e-9 * (1 + abs(t)) and t.real > 0:
                 cands.append((float(t.real), 0.0))
     cands = sorted(set(cands))
+    if cands:
+        cands = sorted([_polish_crossing(A0m, A1m, dist, t, w) for t, w in cands[:8]] + cands[8:])
     if not cands:
         return DelayMarginResult(
             math.inf, math.nan, True, True, (), None, None, "frequency-sweep", dist,
-            f"no imaginary-axis crossing for w in [{lo:.3g}, {hi:.3g}] rad/s: stable for every tau >= 0",
+            f"no imaginary-axis crossing for w in [{lo:.3g}, {hi:.3g}] rad/s: stable for every tau >= 0" + note,
         )
     tau_s, w_s = cands[0]
     method = "frequency-sweep"
@@ -1258,7 +1411,8 @@ def delay_margin(
             vb = _alpha(A0m, A1m, tau_s * (1 - 2e-3), dist) < 0
         va = _alpha(A0m, A1m, tau_s * (1 + 2e-3), dist) > 0
     msg = (f"first crossing at tau = {tau_s:.6g} s, w = {w_s:.6g} rad/s"
-           + ("" if va is None or va else " (the root touches the axis and returns: no change of stability there)"))
+           + ("" if va is None or va else " (the root touches the axis and returns: no change of stability there)")
+           + note)
     return DelayMarginResult(
         float(tau_s), float(w_s), True, False, tuple(cands), vb, va, method, dist, msg,
     )
@@ -1300,7 +1454,11 @@ def _solve_lmi(build, n: int) -> tuple[str, FloatArray | None, FloatArray | None
     cons = build(cp, P, S)
     prob = cp.Problem(cp.Minimize(cp.trace(P) + cp.trace(S)), cons)
     try:
-        prob.solve(solver=cp.CLARABEL)
+        with warnings.catch_warnings():
+            # "Solution may be inaccurate": the status string says so, and the
+            # returned P, S are re-checked by eigenvalues anyway.
+            warnings.simplefilter("ignore", UserWarning)
+            prob.solve(solver=cp.CLARABEL)
     except cp.error.SolverError as exc:  # pragma: no cover - solver breakdown
         return f"solver_error: {exc}", None, None
     Pv = None if P.value is None else np.array(P.value)

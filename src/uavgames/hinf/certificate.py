@@ -6,8 +6,8 @@ For the applied policies ``u = -Kx x`` and the worst-case disturbance
 
 * the closed-loop eigenvalues with ``d = 0`` (``A - B Kx``) and with the
   worst-case disturbance (``A - B Kx + D Nx``);
-* the L2 gain from ``d`` to ``z`` (``||z||^2 = x'Qx + u'Ru``, 4.2) of the loop
-  with ``d = 0`` feedback removed, i.e. the H-infinity norm of
+* the L2 gain from an external ``d`` to ``z`` (``||z||^2 = x'Qx + u'Ru``, 4.2)
+  of the loop closed by ``u = -Kx x``, i.e. the H-infinity norm of
   ``(A - B Kx, D, [Q^1/2; -R^1/2 Kx], 0)``, from python-control/slycot
   (:func:`l2_gain`); :func:`l2_gain_hamiltonian` is an independent bisection;
 * the sufficient conditions ``B R^-1 B' >= c gamma^-2 D D'`` with ``c = 1``

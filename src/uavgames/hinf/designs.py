@@ -6,7 +6,7 @@
 * :func:`alg1` -- Algorithm 1, Kleinman iteration with a disturbance gain (4.33)-(4.35).
 * :func:`alg2` -- Algorithm 2, modified Kleinman iteration on the control gain only (4.36)-(4.37).
 
-Index convention (see docs/seed-notes-ch4.md, H1): the seed writes the
+Index convention (see docs/seed-notes.md, H1): the seed writes the
 closed loop of step k as ``A_k = A - B F_k (+ 1/2 D N_k)`` while ``F_k`` is
 computed *from* ``P_k``; a Lyapunov iteration needs the previous iterate, so
 ``A_k = A - B F_{k-1} (+ 1/2 D N_{k-1})``, which matches the cost term
@@ -168,12 +168,19 @@ def _iterate(plant: HinfPlant, F0, step_fn, who: str, tol: float, max_iter: int)
         try:
             P = solve_lyapunov(Ak, 0.5 * (Qk + Qk.T))
         except LyapunovError as exc:
+            hint = _gamma_message(plant)
+            if hint:
+                raise RiccatiError(f"{who}: the iterates diverge (the Lyapunov equation of iterate {k} failed)."
+                                   + hint) from None
             raise ConvergenceError(f"{who}: the Lyapunov equation of iterate {k} failed: {exc}") from None
         Fn = np.linalg.solve(plant.R, plant.B.T @ P)
         step = float(np.linalg.norm(Fn - F))
-        history.append(_record(plant, k, Fn, P, step))
+        # The seed stops on ||F_k - F_(k-1)|| alone; that stops at k = 1 when F0 is already the CARE gain
+        # (N_0 = 0 makes the first step a plain Kleinman step).  Also require P to settle (seed-notes, H3).
+        pstep = float("inf") if state is None else float(np.linalg.norm(P - state))
+        history.append(_record(plant, k, Fn, P, step, P_step=pstep))
         F, state = Fn, P
-        if step <= tol * max(1.0, float(np.linalg.norm(Fn))):
+        if step <= tol * max(1.0, float(np.linalg.norm(Fn))) and pstep <= tol * max(1.0, float(np.linalg.norm(P))):
             converged = True
             break
     if not converged:
@@ -204,9 +211,10 @@ def alg1(plant: HinfPlant, F0: ArrayLike | None = None, *, variant: str = "seed"
       ``A_k = A - B F_{k-1} + D N_{k-1}`` and the extra term ``- gamma^2 N_{k-1}' N_{k-1}``;
 
     then ``F_k = R^-1 B' P_k`` (4.34), ``N_k = gamma^-2 D' P_k`` (4.35), until
-    ``||F_k - F_{k-1}||_F <= tol max(1, ||F_k||_F)``; ``K = F_k C+``, ``N_o = N_k C+``.
+    ``||F_k - F_{k-1}||_F <= tol max(1, ||F_k||_F)`` and the same for ``P_k`` (the seed checks
+    F only, which stops at k = 1 when F0 is the CARE gain); ``K = F_k C+``, ``N_o = N_k C+``.
     Both variants have the GARE (4.14) as fixed point (the 1/2 is what makes the
-    seed's variant right; see docs/seed-notes-ch4.md, H2).
+    seed's variant right; see docs/seed-notes.md, H2).
 
     Raises
     ------

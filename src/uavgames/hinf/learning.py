@@ -25,7 +25,7 @@ groups (intervals of length ``T``), with the integrals computed by the learner
 from the samples (composite Simpson rule).  Here ``z = x`` for Algorithm 3 and
 the output-derivative coordinates for Algorithm 4.  Differences from the
 seed's printed (4.48)-(4.55) -- the gamma^2 missing from (4.53), the sign of
-(4.54), the size n(n+1)/2 -- are in docs/seed-notes-ch4.md (H5-H7).
+(4.54), the size n(n+1)/2 -- are in docs/seed-notes.md (H5-H7).
 """
 
 from __future__ import annotations
@@ -38,7 +38,6 @@ from numpy.typing import ArrayLike, NDArray
 
 from uavgames.errors import (
     ConvergenceError,
-    NotFiniteError,
     NotPersistentlyExcitingError,
     NotStabilizingError,
     RiccatiError,
@@ -175,6 +174,22 @@ class OutputData:
         return self.dt * np.arange(self.y.shape[0])
 
 
+def _rk4_affine(Ac: FloatArray, h: float):
+    """Matrices of one classical RK4 step of ``x' = Ac x + g(t)`` (exactly the four-stage formula)."""
+    n = Ac.shape[0]
+    I = np.eye(n)
+    Z = np.zeros((n, n))
+
+    def step(x, g0, gh, g1):  # columns are independent right-hand sides
+        k1 = Ac @ x + g0
+        k2 = Ac @ (x + 0.5 * h * k1) + gh
+        k3 = Ac @ (x + 0.5 * h * k2) + gh
+        k4 = Ac @ (x + h * k3) + g1
+        return x + (h / 6.0) * (k1 + 2 * k2 + 2 * k3 + k4)
+
+    return step(I, Z, Z, Z), step(Z, I, Z, Z), step(Z, Z, I, Z), step(Z, Z, Z, I)
+
+
 def collect_data(
     plant,
     policy: ArrayLike,
@@ -241,15 +256,14 @@ def collect_data(
     eu, ed = noise(th)
     g = eu @ plant.B.T + ed @ plant.D.T
     Ac = plant.A - plant.B @ Fb
+    # Classical RK4 for x' = Ac x + g(t) is affine: x+ = M x + N0 g(t) + Nh g(t + h/2) + N1 g(t + h).
+    M, N0, Nh, N1 = _rk4_affine(Ac, dt)
+    W = g[0:-2:2] @ N0.T + g[1:-1:2] @ Nh.T + g[2::2] @ N1.T
     X = np.empty((N, n))
     X[0] = x
-    h = dt
+    Mt = M.T
     for i in range(N - 1):
-        k1 = Ac @ x + g[2 * i]
-        k2 = Ac @ (x + 0.5 * h * k1) + g[2 * i + 1]
-        k3 = Ac @ (x + 0.5 * h * k2) + g[2 * i + 1]
-        k4 = Ac @ (x + h * k3) + g[2 * i + 2]
-        x = x + (h / 6.0) * (k1 + 2 * k2 + 2 * k3 + k4)
+        x = x @ Mt + W[i]
         X[i + 1] = x
     big = float(np.max(np.abs(X))) if np.all(np.isfinite(X)) else np.inf
     if not big < 1e8 * max(1.0, float(np.max(np.abs(X[0])))):
@@ -334,6 +348,13 @@ def _policy_iteration(reg: _Regressors, Qz, R, gamma, F0, X0z, *, who: str, tol:
         cond = float(sv[0] / sv[-1]) if sv[-1] > 0 else np.inf
         if not sv[-1] > rcond * sv[0]:
             rank = int(np.sum(sv > rcond * sv[0]))
+            if k > 0:
+                raise RiccatiError(
+                    f"{who}: iteration {k}: the same data were exciting at iteration 0 (condition number "
+                    f"{hist[0]['ls_condition']:.3g}) but the iterate F_k (||F_k||_F = {np.linalg.norm(F):.3g}, "
+                    f"||F_0||_F = {np.linalg.norm(F0):.3g}) makes Phi singular (condition {cond:.3g}): the iteration "
+                    f"diverges. gamma = {gamma:.6g} is probably at or below the critical level gamma*; increase gamma."
+                )
             raise NotPersistentlyExcitingError(
                 f"{who}: iteration {k}: the least-squares matrix Phi of (4.53) ({s1} x {n_unknowns}) has numerical "
                 f"rank {rank} < {n_unknowns} (condition number {cond:.3g} > 1/rcond = {1 / rcond:.3g}): the data are "
@@ -366,10 +387,12 @@ def _policy_iteration(reg: _Regressors, Qz, R, gamma, F0, X0z, *, who: str, tol:
                 f"{w[0]:.3g}); gamma = {gamma:.6g} is probably at or below the critical level gamma*. Increase gamma."
             )
         step = float(np.linalg.norm(F_new - F))
+        pstep = float("inf") if not hist else float(np.linalg.norm(P - hist[-1]["P"]))
         hist.append(dict(k=k, F=F_new, G=G_new, P=P, cost=float(np.trace(P @ X0z)), step=step,
                          ls_residual=resid, ls_condition=cond))
         F, G = F_new, G_new
-        if step <= tol * max(1.0, float(np.linalg.norm(F_new))):
+        # stop on F and P (the seed's F-only test stops at k = 0 when F0 is already optimal for G = 0)
+        if step <= tol * max(1.0, float(np.linalg.norm(F_new))) and pstep <= tol * max(1.0, float(np.linalg.norm(P))):
             converged = True
             break
     if not converged:
@@ -464,7 +487,8 @@ def alg3(
     X0 : array_like, optional
         For the cost ``J_k = tr(P_k X0)``; identity by default.
     tol : float, default 1e-10
-        Stop when ``||F_{k+1} - F_k||_F <= tol max(1, ||F_{k+1}||_F)``.
+        Stop when ``||F_{k+1} - F_k||_F <= tol max(1, ||F_{k+1}||_F)`` and
+        ``||P_k - P_{k-1}||_F <= tol max(1, ||P_k||_F)``.
     rcond : float, default 1e-10
         Smallest admissible ``sigma_min / sigma_max`` of the column-scaled Phi.
     max_residual : float, default 1e-4
@@ -542,12 +566,12 @@ def output_derivatives(y: ArrayLike, dt: float, n_blocks: int, half_width: int =
     return Y
 
 
-def _numerical_rank(M: FloatArray, rank_tol: float) -> tuple[int, FloatArray, FloatArray]:
+def _numerical_rank(M: FloatArray, rank_tol: float) -> tuple[int, FloatArray]:
+    """Numerical rank of the column-scaled ``M`` and its singular values relative to the largest."""
     scale = np.linalg.norm(M, axis=0)
     scale[scale == 0] = 1.0
-    _, s, Vt = np.linalg.svd(M / scale, full_matrices=False)
-    rank = int(np.sum(s > rank_tol * s[0]))
-    return rank, s / s[0], (Vt.T * 1.0) * scale[:, None]  # basis in unscaled coordinates (not orthonormal)
+    s = np.linalg.svd(M / scale, compute_uv=False)
+    return int(np.sum(s > rank_tol * s[0])), s / s[0]
 
 
 def alg4(
@@ -574,7 +598,7 @@ def alg4(
     least-squares iteration of :func:`alg3` on it, with ``Qhat = k [I 0 ..]'[I 0 ..]``
     (``x'Qx = k y'y``) and the initial gain ``F~_0 = [K0, 0, ..., 0]`` (``u = -K0 y``).
 
-    What is right and what the seed writes differ in two places (docs/seed-notes-ch4.md, H8-H9):
+    What is right and what the seed writes differ in two places (docs/seed-notes.md, H9-H10):
 
     * ``P~ = O_L' P O_L`` has ``nu q (nu q + 1)/2`` entries but ``Y`` only spans the
       ``n``-dimensional range of ``O``: the full least squares (``reduce=False``, the
@@ -628,7 +652,7 @@ def alg4(
 
     def blocks(nu: int):
         Y = output_derivatives(y, data.dt, nu, h)
-        rank, sv, _ = _numerical_rank(Y[idx], rank_tol)
+        rank, sv = _numerical_rank(Y[idx], rank_tol)
         return Y, rank, sv
 
     if n_blocks is None:

@@ -214,6 +214,18 @@ class FormationScenario(_Model):
         return self
 
 
+class HinfScenario(_Model):
+    """The F-16 H-infinity static output-feedback study (seed chapter 4, Figs 20-25)."""
+
+    name: str
+    description: str = ""
+    seed_figure: str = ""
+    kind: Literal["hinf"]
+    t_final: PosFloat = 10.0
+    dt: PosFloat = 0.01
+    seed: Annotated[int, Field(ge=0)] = 0
+
+
 def builtin_dir() -> Path:
     """Folder of the built-in scenario files."""
     return Path(str(resources.files("uavgames") / "scenarios"))
@@ -292,7 +304,7 @@ def validate(data: dict, source: str = "<dict>", overrides: list[str] | None = N
     for item in overrides or []:
         key, value = parse_override(item)
         _set_dotted(data, key, value, source)
-    model = FormationScenario if data.get("kind") == "formation" else Scenario
+    model = {"formation": FormationScenario, "hinf": HinfScenario}.get(data.get("kind"), Scenario)
     try:
         return model.model_validate(data)
     except ValidationError as err:

@@ -13,7 +13,7 @@ place, and read-only:
   ``rho = 0.3``, attenuation level ``gamma = 2.5``;
 * the initial stabilising gain (4.60) ``F0 = K0 C``;
 * the seed's printed Nash gains (4.58)-(4.59), kept only to compare with
-  (never as an oracle; see docs/seed-notes-ch4.md);
+  (never as an oracle; see docs/seed-notes.md);
 * ``k = 0.05`` of ``Q = k C'C`` for Algorithm 4.
 """
 

@@ -1,0 +1,102 @@
+"""``uavgames hinf``: H-infinity static OPFB design from the command line.
+
+``design PLANT [--method nash|suboptimal|alg1|alg2|alg3|alg4] [--gamma G] [--set key=value ...] [--json]``
+and ``gamma-star PLANT [--json]``.  PLANT is a YAML plant file (see
+:mod:`uavgames.hinf.config`) or the built-in name ``f16-lateral``.  With
+``--json`` exactly one JSON object is printed (also on a named error:
+``{"error": ClassName, "message": ...}`` with exit code 2).
+"""
+
+from __future__ import annotations
+
+import json
+from typing import Optional
+
+import numpy as np
+import typer
+
+from uavgames.errors import UavgamesError
+
+app = typer.Typer(add_completion=False, no_args_is_help=True,
+                  help="H-infinity static output-feedback design (seed chapter 4).")
+
+
+def _fail(exc: Exception, as_json: bool) -> None:
+    if as_json:
+        print(json.dumps({"error": type(exc).__name__, "message": str(exc)}))
+    else:
+        typer.echo(f"error: {type(exc).__name__}: {exc}", err=True)
+    raise typer.Exit(code=2)
+
+
+def _fmt(M) -> str:
+    return np.array2string(np.asarray(M), precision=4, suppress_small=True, max_line_width=120)
+
+
+@app.command()
+def design(
+    plant: str = typer.Argument(..., help="Plant YAML file or built-in name (f16-lateral)."),
+    method: str = typer.Option("nash", "--method", help="nash | suboptimal | alg1 | alg2 | alg3 | alg4"),
+    gamma: Optional[float] = typer.Option(None, "--gamma", help="Attenuation level (overrides the file's gamma)."),
+    set_: list[str] = typer.Option([], "--set", help="Override a field: dotted.key=value (value parsed as YAML)."),
+    as_json: bool = typer.Option(False, "--json", help="Print one JSON object."),
+) -> None:
+    """Design the gains with one method and print them with their certificate."""
+    from uavgames.hinf.config import METHODS, design as run_design, load_plant
+
+    try:
+        if method not in METHODS:
+            from uavgames.errors import ScenarioError
+
+            raise ScenarioError(f"unknown --method {method!r}; choose one of {', '.join(METHODS)}.")
+        pl, learning, algorithm = load_plant(plant, set_, gamma)
+        result = run_design(pl, method, learning=learning, algorithm=algorithm)
+    except UavgamesError as exc:
+        _fail(exc, as_json)
+        return
+    out = result.as_dict()
+    if as_json:
+        print(json.dumps(out))
+        return
+    c = out["certificate"]
+    typer.echo(f"{pl.name}: method {method}, gamma = {pl.gamma:g}, {out['iterations']} iteration(s), "
+               f"converged = {out['converged']}")
+    typer.echo(f"K (u = -K {result.feedback}) =\n{_fmt(result.K)}")
+    typer.echo(f"N (d = N {result.feedback}) =\n{_fmt(result.N)}")
+    typer.echo(f"stable: {c['stable']}  (max Re eig {c['max_real_eig']:.4g}); worst case: "
+               f"{c['stable_worst_case']} ({c['max_real_eig_worst_case']:.4g})")
+    l2 = "inf" if c["l2_gain"] is None else f"{c['l2_gain']:.6g}"
+    typer.echo(f"L2 gain d -> z: {l2} (gamma {c['gamma']:g}); sufficient condition BR^-1B' >= 2 gamma^-2 DD': "
+               f"{c['sufficient_condition']}; cost tr(P X0) = {c['cost']:.6g}")
+
+
+@app.command("gamma-star")
+def gamma_star(
+    plant: str = typer.Argument(..., help="Plant YAML file or built-in name (f16-lateral)."),
+    set_: list[str] = typer.Option([], "--set", help="Override a field: dotted.key=value."),
+    as_json: bool = typer.Option(False, "--json", help="Print one JSON object."),
+) -> None:
+    """Critical attenuation levels: the GARE's and the Kleinman algorithms' sufficient condition."""
+    from uavgames.hinf.config import load_plant
+    from uavgames.hinf.gamma_star import critical_levels
+
+    try:
+        pl, _, _ = load_plant(plant, set_)
+        levels = critical_levels(pl)
+    except UavgamesError as exc:
+        _fail(exc, as_json)
+        return
+    out = {"plant": pl.name, "gamma": pl.gamma, **levels.as_dict()}
+    if as_json:
+        print(json.dumps(out))
+        return
+
+    def s(v):
+        return "none" if v is None else f"{v:.6g}"
+
+    typer.echo(f"{pl.name}:")
+    typer.echo(f"  gamma* (stabilizing PSD GARE solution exists):         {s(out['gamma_star'])}")
+    typer.echo(f"  gamma* (B R^-1 B' >= 2 gamma^-2 D D', Algorithms 1-2):  {s(out['gamma_star_kleinman'])}")
+    typer.echo(f"  gamma  (B R^-1 B' >= gamma^-2 D D', Theorem 6):         {s(out['gamma_star_theorem6'])}")
+    typer.echo(f"  L2 gain of the Nash OPFB loop at gamma = {pl.gamma:g}:  {s(out['opfb_l2_gain'])}")
+    typer.echo(f"  smallest gamma with Nash OPFB L2 gain <= gamma:         {s(out['opfb_crossing'])}")
