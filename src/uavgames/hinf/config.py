@@ -37,7 +37,7 @@ from __future__ import annotations
 import copy
 from pathlib import Path
 from types import MappingProxyType
-from typing import Annotated, Any, Literal, Optional
+from typing import Annotated, Literal, Optional
 
 import numpy as np
 import yaml
@@ -134,34 +134,6 @@ def _f16_data() -> dict:
     }
 
 
-def _set_dotted(data: dict, key: str, value: Any, source: str) -> None:
-    parts = key.split(".")
-    if not all(parts):
-        raise ScenarioError(f"plant {source}: override key {key!r} is malformed; use dotted.key=value")
-    node = data
-    for p in parts[:-1]:
-        child = node.get(p)
-        if child is None:
-            child = node[p] = {}
-        if not isinstance(child, dict):
-            raise ScenarioError(f"plant {source}: cannot set {key!r}: '{p}' is not a mapping")
-        node = child
-    node[parts[-1]] = value
-
-
-def _format(err: ValidationError, source: str) -> str:
-    lines = []
-    for e in err.errors():
-        loc = ".".join(str(p) for p in e["loc"]) or "(top level)"
-        msg = e["msg"]
-        if e["type"] == "missing":
-            msg = "this field is required"
-        elif e["type"] == "extra_forbidden":
-            msg = "unknown field (see docs/chapter4.md for the plant file keys)"
-        lines.append(f"field '{loc}': {msg}")
-    return f"plant {source}: " + "; ".join(lines)
-
-
 def load_plant(source: str | Path, overrides: list[str] | None = None,
                gamma: float | None = None) -> tuple[HinfPlant, LearningConfig, AlgorithmConfig]:
     """Load a plant file or built-in name, apply ``--set`` overrides and an optional gamma.
@@ -173,7 +145,7 @@ def load_plant(source: str | Path, overrides: list[str] | None = None,
     ShapeError, NotFiniteError, NotPositiveDefiniteError, RankDeficientError, NotStabilizableError
         From :func:`uavgames.hinf.plant.make_plant`.
     """
-    from uavgames.io.scenario import parse_override
+    from uavgames.io.scenario import format_validation, parse_override, set_dotted
 
     src = str(source)
     if src == "f16-lateral":
@@ -197,13 +169,13 @@ def load_plant(source: str | Path, overrides: list[str] | None = None,
     data = copy.deepcopy(data)
     for item in overrides or []:
         key, value = parse_override(item)
-        _set_dotted(data, key, value, src)
+        set_dotted(data, key, value, src, what="plant")
     if gamma is not None:
         data["gamma"] = gamma
     try:
         pf = PlantFile.model_validate(data)
     except ValidationError as err:
-        raise ScenarioError(_format(err, repr(src))) from None
+        raise ScenarioError(format_validation(err, repr(src), what="plant", schema_doc="docs/chapter4.md")) from None
     plant = make_plant(pf.A, pf.B, pf.C, pf.D, pf.Q, pf.R, pf.gamma, F0=pf.F0, L=pf.L, X0=pf.X0, name=pf.name)
     return plant, pf.learning, pf.algorithm
 

@@ -299,7 +299,6 @@ class _Regressors:
 
 
 def _regressors(Z: FloatArray, U: FloatArray, Dd: FloatArray, starts, steps: int, dt: float) -> _Regressors:
-    r = Z.shape[1]
     idx = np.asarray(starts)[:, None] + np.arange(steps + 1)[None, :]
     w = _simpson(steps, dt)
     zw = Z[idx]  # (s1, steps+1, r)

@@ -235,7 +235,9 @@ def builtin_names() -> list[str]:
     return sorted(p.stem for p in builtin_dir().glob("*.yaml"))
 
 
-def _format_validation(err: ValidationError, source: str) -> str:
+def format_validation(err: ValidationError, source: str, what: str = "scenario",
+                      schema_doc: str = "docs/architecture.md") -> str:
+    """One-line message naming every invalid field of a pydantic error."""
     lines = []
     for e in err.errors():
         loc = ".".join(str(p) for p in e["loc"]) or "(top level)"
@@ -243,24 +245,25 @@ def _format_validation(err: ValidationError, source: str) -> str:
         if e["type"] == "missing":
             msg = "this field is required"
         elif e["type"] == "extra_forbidden":
-            msg = "unknown field (check the spelling; see docs/architecture.md for the schema)"
+            msg = f"unknown field (check the spelling; see {schema_doc} for the schema)"
         elif e["type"] == "finite_number":
             msg = "must be a finite number (NaN and inf are not allowed)"
         lines.append(f"field '{loc}': {msg} (got {e.get('input')!r})")
-    return f"scenario {source}: " + "; ".join(lines)
+    return f"{what} {source}: " + "; ".join(lines)
 
 
-def _set_dotted(data: dict, key: str, value: Any, source: str) -> None:
+def set_dotted(data: dict, key: str, value: Any, source: str, what: str = "scenario") -> None:
+    """Set ``data[a][b][c] = value`` for ``key = "a.b.c"``, creating mappings on the way."""
     parts = key.split(".")
     if not all(parts):
-        raise ScenarioError(f"scenario {source}: override key {key!r} is malformed; use dotted.key=value")
+        raise ScenarioError(f"{what} {source}: override key {key!r} is malformed; use dotted.key=value")
     node = data
     for p in parts[:-1]:
         child = node.get(p)
         if child is None:
             child = node[p] = {}
         if not isinstance(child, dict):
-            raise ScenarioError(f"scenario {source}: cannot set {key!r}: '{p}' is not a mapping")
+            raise ScenarioError(f"{what} {source}: cannot set {key!r}: '{p}' is not a mapping")
         node = child
     node[parts[-1]] = value
 
@@ -303,12 +306,12 @@ def validate(data: dict, source: str = "<dict>", overrides: list[str] | None = N
     data = copy.deepcopy(data)
     for item in overrides or []:
         key, value = parse_override(item)
-        _set_dotted(data, key, value, source)
+        set_dotted(data, key, value, source)
     model = {"formation": FormationScenario, "hinf": HinfScenario}.get(data.get("kind"), Scenario)
     try:
         return model.model_validate(data)
     except ValidationError as err:
-        raise ScenarioError(_format_validation(err, repr(source))) from None
+        raise ScenarioError(format_validation(err, repr(source))) from None
 
 
 def load_scenario(source: str | Path, overrides: list[str] | None = None) -> Scenario | FormationScenario:
