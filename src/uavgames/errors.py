@@ -83,3 +83,8 @@ class NotPersistentlyExcitingError(RankDeficientError):
     policy evaluation: too few data groups, a rank-deficient regressor (not
     persistently exciting), or data that do not fit the regression they are
     used for (e.g. output derivatives that contain input terms)."""
+
+
+class LinkModelError(UavgamesError, ValueError):
+    """A communication-link specification (packet loss, delay model, leader
+    acceleration policy) is invalid."""

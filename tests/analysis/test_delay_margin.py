@@ -45,9 +45,7 @@ def test_sweep_across_the_margin_of_the_seed_form(distributed):
     J = formation_matrix(Digraph(*SEED_GRAPHS["2.60"]), GAINS)
     m = delay_margin(J, J, distributed=distributed)
     assert np.isfinite(m.tau) and m.tau > 0
-    for f, sign in [(0.0, -1), (0.5, -1), (0.99, -1), (1.01, 1), (1.2, 1)]:
-        if f == 0.0:
-            continue
+    for f, sign in [(0.5, -1), (0.99, -1), (1.01, 1), (1.2, 1)]:
         r = rightmost_roots(J, J, f * m.tau, distributed=distributed, count=2)
         assert np.sign(r[0].real) == sign, (f, r[0])
     r = rightmost_roots(J, J, m.tau, distributed=distributed, count=2)

@@ -36,7 +36,7 @@ def test_simulation_agrees_with_margin_on_both_sides(name):
 
 def test_seed_delay_experiment_is_beyond_the_margin():
     """Section 2.4.3.3 flies (2.59) with a 2 s delay; the seed's own (2.48) loses
-    stability at about 1.10 s (seed-notes N16)."""
+    stability at about 1.10 s (docs/seed-notes.md, D3)."""
     J = formation_matrix(GRAPHS["2.59"], BacksteppingGains())
     m = delay_margin(J, J)
     assert 1.0 < m.tau < 1.2

@@ -708,7 +708,8 @@ def beta_max_delay_independent(
 def characteristic_matrix(
     A0: ArrayLike, A1: ArrayLike, tau: float, s: complex, distributed: bool = False
 ) -> ComplexArray:
-    """``Delta(s)``: ``s I - A0 - A1 e^{-s tau}`` or ``s I - A0 - A1 (1 - e^{-s tau}) / s`` (value at 0: ``-A0 - tau A1``)."""
+    """``Delta(s)``: ``s I - A0 - A1 e^{-s tau}``, or if distributed ``s I - A0 - A1 (1 - e^{-s tau}) / s``
+    (value ``-A0 - tau A1`` at ``s = 0``)."""
     A0m, A1m = _pair(A0, A1)
     tau = _as_tau(tau)
     return _Char(A0m, A1m, tau, distributed).delta(complex(s))[0]
@@ -1150,7 +1151,8 @@ class DelayMarginResult:
         ``nan`` when ``tau`` is inf or the system is unstable at 0).
     crossings : tuple of (tau, omega)
         Every crossing found (first branch ``w tau = arg mu`` at each
-        frequency); later branches are ``tau + 2 pi k / omega``.
+        frequency; later branches are ``tau + 2 pi k / omega``), sorted; the
+        ones more than 2 % above the smallest are estimates to about 1e-4.
     verified_below, verified_above : bool or None
         Rightmost root real part < 0 at ``tau (1 - 2e-3)`` / > 0 at
         ``tau (1 + 2e-3)`` (None when not applicable).
@@ -1213,23 +1215,29 @@ def _unit_crossings(sw: _Sweep, ws: FloatArray) -> tuple[list[tuple[float, compl
     found: list[tuple[float, complex]] = []
     marginal: list[float] = []
 
-    def record(w: float) -> None:
+    def record(w: float, ranks: range | None = None) -> None:
+        """The eigenvalue(s) of modulus rank ``ranks`` (descending) at ``w``: the ones that cross."""
         mu = eig(w)
-        d = np.abs(np.abs(mu) - 1.0)
-        near = np.flatnonzero(d <= max(1e-6, 1.5 * d.min()))
-        for k in near:
-            found.append((w, complex(mu[k])))
+        if ranks is None:  # a tangency: the eigenvalue closest to the circle
+            found.append((w, complex(mu[int(np.argmin(np.abs(np.abs(mu) - 1.0)))])))
+            return
+        order = np.argsort(-np.abs(mu), kind="stable")
+        for k in ranks:
+            found.append((w, complex(mu[order[k]])))
 
-    def bisect(lo: float, hi: float, clo: int, chi: int, depth: int = 0) -> None:
+    brackets: list[tuple[float, float, int, int]] = []
+
+    def bisect(lo: float, hi: float, clo: int, chi: int, depth: int = 0, rtol: float = 1e-4,
+               out: list | None = None) -> None:
         if clo == chi:
             return
-        if hi / lo - 1.0 < 1e-13 or depth > 90:
-            record(math.sqrt(lo * hi))
+        if hi / lo - 1.0 < rtol or depth > 60:
+            (brackets if out is None else out).append((lo, hi, clo, chi))
             return
         mid = math.sqrt(lo * hi)
         cm = count(mid)
-        bisect(lo, mid, clo, cm, depth + 1)
-        bisect(mid, hi, cm, chi, depth + 1)
+        bisect(lo, mid, clo, cm, depth + 1, rtol, out)
+        bisect(mid, hi, cm, chi, depth + 1, rtol, out)
 
     def resolved(wa: float, wb: float, ca: int, cb: int) -> bool:
         """The eigenvalue(s) that cross (ranks min(ca,cb)..max(ca,cb)-1 by modulus) leave the
@@ -1262,6 +1270,26 @@ def _unit_crossings(sw: _Sweep, ws: FloatArray) -> tuple[list[tuple[float, compl
                 bisect(wm, float(ws[i + 1]), cm, counts[i + 1])
             elif dist(wm) < 1e-9:
                 record(wm)
+    # coarse brackets (1e-4): estimate tau = arg(mu) / w; refine to 1e-8 only those that can be the
+    # smallest (the secant polish in delay_margin does the rest)
+    est = []
+    for lo, hi, clo, chi in brackets:
+        w = math.sqrt(lo * hi)
+        mu = eig(w)
+        order = np.argsort(-np.abs(mu), kind="stable")
+        th = [float(np.angle(mu[order[k]])) % (2 * np.pi) for k in range(min(clo, chi), max(clo, chi))]
+        wrap = any(t < 1e-2 or t > 2 * np.pi - 1e-2 for t in th)
+        est.append((min(th) / w if not wrap else 0.0, lo, hi, clo, chi))
+    if est:
+        tmin = min(e[0] for e in est if e[0] > 0) if any(e[0] > 0 for e in est) else 0.0
+        for t, lo, hi, clo, chi in est:
+            if t <= 1.02 * tmin:
+                fine: list = []
+                bisect(lo, hi, clo, chi, rtol=1e-8, out=fine)
+                for a, b, ca, cb in fine:
+                    record(math.sqrt(a * b), range(min(ca, cb), max(ca, cb)))
+            else:
+                record(math.sqrt(lo * hi), range(min(clo, chi), max(clo, chi)))
     return found, marginal
 
 
@@ -1309,7 +1337,7 @@ def delay_margin(
     A1: ArrayLike,
     distributed: bool = False,
     *,
-    n_grid: int = 600,
+    n_grid: int = 400,
     omega_min: float | None = None,
     omega_max: float | None = None,
     verify: bool = True,
@@ -1327,12 +1355,13 @@ def delay_margin(
     The frequencies with ``|mu| = 1`` are bracketed on a log grid over
     ``[omega_min, omega_max]`` (``omega_max`` is a bound beyond which
     ``|mu| < 1``) by changes in the number of eigenvalues outside the unit
-    circle, then bisected to 1e-13 (a bracket across which the crossing
+    circle, then bisected to 1e-4, and those whose delay can be the smallest to
+    1e-8 (a bracket across which the crossing
     eigenvalue's modulus stays within ``MARGINAL_MODULUS`` = 1e-6 of 1 is not
     resolved above rounding and is only mentioned in ``message``: this is
     the boundary case ``beta = 1`` with a defective ``J`` whose eigenvalues
     are real); tangencies are searched at local minima of
-    ``min ||mu| - 1|``.  The eight smallest crossings are polished by a secant
+    ``min ||mu| - 1|``.  The smallest crossings (within 2 %) are polished by a secant
     iteration on the real part of the root near ``j w`` (contour-integral
     centroid, robust for multiple roots).  The smallest candidate is checked with
     :func:`rightmost_roots` at ``tau (1 -+ 2e-3)``; if the system is not
@@ -1379,7 +1408,9 @@ def delay_margin(
                 cands.append((float(t.real), 0.0))
     cands = sorted(set(cands))
     if cands:
-        cands = sorted([_polish_crossing(A0m, A1m, dist, t, w) for t, w in cands[:8]] + cands[8:])
+        # polish the candidates that can be the smallest (the rest are only estimates, to ~1e-4)
+        near = [c for c in cands if c[0] <= 1.02 * cands[0][0]][:8]
+        cands = sorted([_polish_crossing(A0m, A1m, dist, t, w) for t, w in near] + cands[len(near):])
     if not cands:
         return DelayMarginResult(
             math.inf, math.nan, True, True, (), None, None, "frequency-sweep", dist,

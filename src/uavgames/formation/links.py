@@ -31,11 +31,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from uavgames.errors import RateError, ShapeError, UavgamesError
+from uavgames.errors import LinkModelError, RateError, ShapeError
 
-
-class LinkModelError(UavgamesError, ValueError):
-    """A delay or packet-loss specification is invalid."""
+__all__ = ["DelaySpec", "LossSpec", "LinkBuffer", "LinkModelError", "link_delays"]
 
 
 def _prob(name: str, p: float) -> float:
