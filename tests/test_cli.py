@@ -58,3 +58,21 @@ def test_reproduce_unknown_experiment():
     res = runner.invoke(app, ["reproduce", "--only", "nope", "--json"])
     assert res.exit_code == 2
     assert "unknown experiment" in json.loads(res.stdout)["message"]
+
+
+def test_analyze_seed_form_and_physical_links():
+    res = runner.invoke(app, ["analyze", "formation-directed-delay", "--json"])
+    assert res.exit_code == 0, res.stdout
+    seed = json.loads(res.stdout)
+    for key in ("hurwitz", "max_real_eig", "sup_rho", "beta", "beta_max_delay_independent", "delay_independent",
+                "delay_margin_s", "rightmost_roots", "lmi", "model"):
+        assert key in seed
+    assert seed["hurwitz"] and not seed["delay_independent"] and seed["sup_rho"] > 1
+    assert 1.0 < seed["delay_margin_s"] < 1.2 and seed["stable_at_tau"] is False
+    assert seed["lmi"]["feasible"] is False and seed["lmi"]["status"] == "infeasible"
+    res = runner.invoke(app, ["analyze", "formation-directed-delay", "--model", "physical", "--json"])
+    phys = json.loads(res.stdout)
+    assert phys["delay_independent"] and phys["delay_margin_s"] is None
+    assert phys["theorem3_certifies"] and phys["sup_rho"] < 1  # the same frequency test, on the link model
+    res = runner.invoke(app, ["analyze", "single-circle", "--json"])
+    assert res.exit_code == 2 and "formation" in json.loads(res.stdout)["message"]

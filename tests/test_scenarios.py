@@ -97,3 +97,24 @@ def test_rate_mismatch_in_scenario_raises_rate_error():
     with pytest.raises(RateError, match="whole multiple"):
         simulate_scenario(scn)
     assert math.isclose(scn.sim.dt, 0.003)
+
+
+def test_formation_schema_errors():
+    with pytest.raises(ScenarioError, match="square"):
+        load_scenario("formation-directed", ["links.delay.kind=per-link", "links.delay.per_link=[[0, 1], [1]]"])
+    with pytest.raises(ScenarioError, match="pinning needs 3"):
+        load_scenario("formation-directed", ["graph.pinning=[1, 0]"])
+    with pytest.raises(ScenarioError, match="offsets must be 3 triples"):
+        load_scenario("formation-directed", ["offsets=[1, 2]"])
+    with pytest.raises(ScenarioError, match="links.loss.p"):
+        load_scenario("formation-directed", ["links.loss.kind=bernoulli", "links.loss.p=1.5"])
+    with pytest.raises(ScenarioError, match="links.delay.tau"):
+        load_scenario("formation-directed", ["links.delay.tau=-1"])
+
+
+def test_tiny_seed_form_delay_is_refused():
+    from uavgames.errors import DelayError
+    from uavgames.sim.dde import simulate_dde
+
+    with pytest.raises(DelayError, match="exceed"):
+        simulate_dde([[-1.0]], [[0.5]], 1e-7, [1.0], 60.0)

@@ -24,9 +24,7 @@ import numpy as np
 
 from uavgames.analysis import delay as D
 from uavgames.errors import ScenarioError
-from uavgames.graphs import Digraph
 from uavgames.io.scenario import FormationScenario
-from uavgames.control.backstepping import BacksteppingGains
 
 
 def analyze_formation(scn: FormationScenario, model: str | None = None) -> dict:
@@ -36,8 +34,10 @@ def analyze_formation(scn: FormationScenario, model: str | None = None) -> dict:
     model = model or ("seed" if scn.seed_form.enabled else "physical")
     if model not in ("seed", "physical"):
         raise ScenarioError(f"model must be 'seed' or 'physical', got {model!r}")
-    graph = Digraph(scn.graph.adjacency, scn.graph.pinning)
-    gains = BacksteppingGains(K1=scn.gains.K1, K2=scn.gains.K2)
+    from uavgames.pipeline import build_formation
+
+    b = build_formation(scn)
+    graph, gains = b.formation.graph, b.gains
     th2 = D.theorem2(graph, gains)
     J = D.formation_matrix(graph, gains)
     distributed = model == "seed" and scn.seed_form.form == "distributed"
@@ -52,8 +52,12 @@ def analyze_formation(scn: FormationScenario, model: str | None = None) -> dict:
         beta, tau = 1.0, float(scn.links.delay.tau)
         A0, A1 = D.physical_delay_matrices(graph, gains)
         label = "physical links (own state undelayed)"
-    rho = D.sup_rho(J, beta=beta)
-    bmax = D.beta_max_delay_independent(J)
+    if model == "seed":  # Theorem 3's test on the seed's form: rho((jwI - J)^-1 beta J)
+        rho = D.sup_rho(J, beta=beta)
+        bmax = D.beta_max_delay_independent(J)
+    else:  # the same frequency test on the link model: rho((jwI - A0)^-1 A1)
+        rho = D.sup_rho(A0, 1.0, A1=A1)
+        bmax = D.beta_max_delay_independent(A0, A1=A1)
     roots = D.rightmost_roots(A0, A1, tau, distributed=distributed, count=6)
     margin = D.delay_margin(A0, A1, distributed=distributed)
     lmi = D.lmi_seed(J, beta=beta)
@@ -71,7 +75,8 @@ def analyze_formation(scn: FormationScenario, model: str | None = None) -> dict:
         "tau_s": tau,
         "stable_at_tau": bool(np.max(np.real(roots)) < 0) if roots.size else None,
         "rightmost_roots": [[float(z.real), float(z.imag)] for z in roots],
-        "lmi": {"feasible": bool(lmi.feasible), "status": lmi.status, "form": lmi.form},
+        # Theorem 4's LMI (2.57) is stated for J^c whatever the delay model
+        "lmi": {"feasible": bool(lmi.feasible), "status": lmi.status, "form": f"{lmi.form} on J^c"},
         "theorem3_certifies": bool(rho.delay_independent),
     }
     if distributed:

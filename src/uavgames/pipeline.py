@@ -139,8 +139,11 @@ def simulate_scenario(scn, progress=None):
             res.metrics.update({
                 "seed_form_tau_s": scn.seed_form.tau, "seed_form_beta": scn.seed_form.beta,
                 "seed_form_initial_error_norm": float(nrm[0]), "seed_form_final_error_norm": float(nrm[-1]),
-                "seed_form_growth_rate_per_s": dde.growth_rate(), "seed_form_diverged": float(dde.diverged),
+                "seed_form_diverged": float(dde.diverged),
             })
+            rate = dde.growth_rate()
+            if np.isfinite(rate):  # undefined (omitted) when the error is identically zero
+                res.metrics["seed_form_growth_rate_per_s"] = rate
             res.seed_form = dde
         return res, b
     b = build(scn)

@@ -108,9 +108,10 @@ def row_step_region() -> Row:
     from uavgames.sim.quadsim import OffsetReference, SimConfig, simulate
 
     steps = np.round(np.arange(0.25, 4.01, 0.25), 2)
-    x0 = np.zeros((steps.size, 12))
-    x0[:, 2] = 1.0
-    x0[:, 0] = -steps
+    from uavgames.models.layout import N_STATE, POS
+
+    x0 = np.zeros((steps.size, N_STATE))
+    x0[:, POS] = np.stack([-steps, np.zeros_like(steps), np.ones_like(steps)], axis=1)
     ref = OffsetReference(Hover((0.0, 0.0, 1.0)), np.zeros((steps.size, 3)))
     p, g = QuadrotorParams(), BacksteppingGains()
     out = {}
@@ -168,7 +169,8 @@ def row_theorem2() -> Row:
     ok = all(r.hurwitz and r.lg_nonsingular_m_matrix for r in res.values())
     ours = ", ".join(f"({k}) max Re eig J^c = {r.max_real_eig:.3f}" for k, r in res.items())
     return Row("Theorem 2 on the seed's graphs", "L+G nonsingular M-matrix => J^c (2.46) Hurwitz", ours,
-               "eig(L+G) all in the open RHP: " + ", ".join(f"{k}: {r.lg_nonsingular_m_matrix}"
+               "L+G nonsingular M-matrix (Z-matrix, eigenvalues in the open RHP): " + ", ".join(
+                   f"{k}: {r.lg_nonsingular_m_matrix}"
                                                              for k, r in res.items()), HOLDS if ok else FAILS)
 
 
@@ -177,18 +179,21 @@ def row_theorem3() -> Row:
     from uavgames.analyze import analyze_formation
     from uavgames.pipeline import seed_form_run
 
+    from uavgames.pipeline import build_formation
+
     scn = load_scenario("formation-directed-delay")
     a = analyze_formation(scn, "seed")
-    dde = seed_form_run(scn, _run_builtin("formation-directed-delay")[1])
+    dde = seed_form_run(scn, build_formation(scn))
     nrm = np.linalg.norm(dde.x, axis=1)
-    stable = a["stable_at_tau"]
+    margin = "none" if a["delay_margin_s"] is None else f"{a['delay_margin_s']:.3f} s"
+    holds = a["delay_independent"]  # the claim is stability for every delay
     return Row("Theorem 3: (2.48) with (2.59), beta = 1, tau = 2 s (section 2.4.3.3, Fig. 8)",
                "stable independent of delay for beta in (-1, 1]",
                f"sup_w rho = {a['sup_rho']:.4f} ({'>' if a['sup_rho'] > 1 else '<='} 1), largest certified beta = {a['beta_max_delay_independent']:.4f}; "
-               f"delay margin {a['delay_margin_s']:.3f} s; rightmost root at tau = 2 s: "
+               f"delay margin {margin}; rightmost root at tau = 2 s: "
                f"{a['rightmost_roots'][0][0]:+.4f} {a['rightmost_roots'][0][1]:+.4f}j",
                f"time-domain (2.48) from the scenario's initial error: |x| {nrm[0]:.2f} -> {nrm[-1]:.3g} in "
-               f"{dde.t[-1]:.0f} s", HOLDS if stable else FAILS)
+               f"{dde.t[-1]:.0f} s", HOLDS if holds else FAILS)
 
 
 def row_fig8_physical() -> Row:

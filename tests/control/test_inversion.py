@@ -22,8 +22,10 @@ def test_round_trip_with_2_6(fx, fy, fz, psi):
     assert eta[2] == psi
     np.testing.assert_allclose(mu * thrust_direction(eta), f, rtol=1e-12, atol=1e-12 * np.abs(f).max())
     assert mu == pytest.approx(np.linalg.norm(f), rel=1e-12)
-    # (2.13) w_d' = mu_d/m - g c(phi)c(theta) = (mu_d - f_zd * m g / mu_d ...) -> body z of F_d/m + g_body
-    assert wdot == pytest.approx(mu / P.mass - P.g * f[2] / mu, rel=1e-12, abs=1e-12)
+    # (2.13): body-z specific force minus the body-z component of gravity, computed
+    # here from the body z axis b3 = R^T e3 (2.6), not from the code's formula
+    b3 = thrust_direction(eta)
+    assert wdot == pytest.approx(f @ b3 / P.mass - P.g * b3[2], rel=1e-10, abs=1e-10)
 
 
 def test_hover_force_gives_level_attitude():

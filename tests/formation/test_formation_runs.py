@@ -75,3 +75,49 @@ def test_two_second_delay_physical_links():
                                                                            "links.delay.tau=0"]))
     assert delayed.exit_reason.value == plain.exit_reason.value == "finished"
     assert delayed.metrics["worst_rms_formation_error_m"] > 3 * plain.metrics["worst_rms_formation_error_m"]
+
+
+def test_links_deliver_the_delayed_history():
+    """Rebuild what each link must hold from the pushed history and the delays
+    (linear interpolation at t - tau_e), independently of LinkBuffer.receive."""
+    graph = Digraph([[0, 1], [1, 0]], [1, 0])
+    form = Formation(graph, np.zeros((2, 3)))
+    law = FormationLaw(form, SeedPath("circle"), P, delay=DelaySpec(kind="sinusoid", tau=0.013, amplitude=0.004,
+                                                                     period=0.3), rng=np.random.default_rng(1))
+    dt = 0.002
+    times = np.arange(101) * dt
+    law.start(times, (3,))
+    rng = np.random.default_rng(2)
+    hist = []
+    for k, t in enumerate(times):
+        x = rng.normal(size=(3, 12))
+        hist.append(x[:, 0:6].copy())
+        law(k, t, x)
+        tau = law.buffer.delay(t)
+        s = np.maximum(t - tau, 0.0) / dt
+        for e, src in enumerate(law.edges.src):
+            i0 = int(np.floor(s[e] + 1e-9))
+            fr = s[e] - i0
+            want = hist[i0][src] if fr < 1e-12 else (1 - fr) * hist[i0][src] + fr * hist[i0 + 1][src]
+            np.testing.assert_allclose(law.buffer.receive(t)[e], want, atol=1e-12)
+
+
+def test_leader_acceleration_policy_changes_unpinned_forces():
+    """(2.43) needs V_0' at every follower (seed-notes N14): with 'pinned' or
+    'none' the forces of followers without it differ from (2.43) by m V_0'."""
+    graph = Digraph([[0, 0], [1, 0]], [1, 0])
+    form = Formation(graph, np.array([[0.0, -3, 0], [0, -6, 0]]))
+    traj = SeedPath("circle", ramp_start=0.0, track_start=0.5)
+    times = np.arange(401) * 0.002
+    x = np.zeros((3, 12))
+    x[:, POS] = form.node_offsets + [0, 0, 1]
+    forces = {}
+    for policy in ("all", "pinned", "none"):
+        law = FormationLaw(form, traj, P, leader_accel=policy)
+        law.start(times, (3,))
+        forces[policy] = law(300, times[300], x)[0]
+    a0 = traj(times[300])[2]
+    assert np.linalg.norm(a0) > 0.1
+    np.testing.assert_allclose(forces["all"][1:] - forces["none"][1:], P.mass * np.vstack([a0, a0]), atol=1e-12)
+    np.testing.assert_allclose(forces["pinned"][1], forces["all"][1], atol=1e-12)  # follower 1 is pinned
+    np.testing.assert_allclose(forces["pinned"][2], forces["none"][2], atol=1e-12)  # follower 2 is not

@@ -151,3 +151,19 @@ def test_params_validation():
     bad[3] = np.nan
     with pytest.raises(NotFiniteError):
         check_state(bad)
+
+
+def test_inlined_dynamics_equal_the_composed_equations():
+    """dynamics() inlines (2.6) and the inverse of (2.1) for speed; pin it to the
+    named functions."""
+    rng = np.random.default_rng(3)
+    x = rng.normal(size=(20, 12))
+    mu = rng.uniform(1, 10, 20)
+    tau = rng.normal(scale=1e-2, size=(20, 3))
+    d = dynamics(x, mu, tau, P)
+    np.testing.assert_allclose(d[:, VEL], (mu / P.mass)[:, None] * thrust_direction(x[:, EULER]) - [0, 0, P.g],
+                               rtol=1e-13, atol=1e-13)
+    np.testing.assert_allclose(d[:, EULER], euler_rates_from_body_rates(x[:, EULER], x[:, OMEGA]), rtol=1e-13)
+    I = np.asarray(P.inertia)
+    w = x[:, OMEGA]
+    np.testing.assert_allclose(d[:, OMEGA], (tau - np.cross(w, I * w)) / I, rtol=1e-12, atol=1e-14)

@@ -154,3 +154,8 @@ def test_stop_on_all_per_agent_divergence():
     res = simulate(P, gains, PID, OffsetReference(Hover(), np.zeros((2, 3))), x0, cfg)
     assert list(res.agent_exit) == ["finished", "diverged"]
     assert res.t[-1] == pytest.approx(3.0)
+    for name in ("states", "thrust", "torque", "force_des", "euler_des"):
+        assert np.all(np.isfinite(getattr(res, name))), name
+    from uavgames.sim.metrics import tracking_metrics
+
+    assert all(np.isfinite(v) for v in tracking_metrics(res).values())

@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from uavgames.control.backstepping import desired_force
-from uavgames.formation.consensus import Edges, Formation, consensus_errors
+from uavgames.formation.consensus import Edges, Formation, consensus_errors, formation_force
 from uavgames.formation.links import DelaySpec, LinkBuffer, LinkModelError, LossSpec, link_delays
 from uavgames.models.layout import POS, POSVEL, VEL
 from uavgames.models.quadrotor import QuadrotorParams
@@ -89,7 +89,7 @@ class FormationLaw:
         gains, params = self.formation.gains, self.params
         f = np.empty_like(pos)
         f[0] = desired_force(p_ref - pos[0], v_ref - vel[0], a_ref, gains, params)  # leader: (2.22)
-        f[1:] = desired_force(e_p, e_v, self._acc_mask * a_ref, gains, params)  # followers: (2.43)
+        f[1:] = formation_force(e_p, e_v, self._acc_mask * a_ref, gains, params)  # followers: (2.43)
         # targets for logging/metrics: leader its reference, follower i the leader's actual
         # position + Delta_i (the offset-corrected formation error)
         pos_ref = np.vstack([p_ref, pos[0] + self.formation.offsets])

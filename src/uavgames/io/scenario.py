@@ -140,6 +140,13 @@ class DelayConfig(_Model):
     amplitude: NonNegFloat = 0.0
     period: PosFloat = 1.0
 
+    @model_validator(mode="after")
+    def _square(self) -> "DelayConfig":
+        if self.per_link is not None and any(len(r) != len(self.per_link) for r in self.per_link):
+            raise ValueError(f"per_link must be a square N x N matrix of delays tau_ij; row lengths "
+                             f"{[len(r) for r in self.per_link]}")
+        return self
+
 
 class LossConfig(_Model):
     """Packet loss (see :class:`~uavgames.formation.links.LossSpec`)."""

@@ -14,7 +14,10 @@ EULER = slice(6, 9)  #: Euler angles eta = (phi, theta, psi) [rad]
 OMEGA = slice(9, 12)  #: body rates w_B = (p, q, r) [rad/s]
 N_STATE = 12
 
+X, Y, Z = 0, 1, 2
+VX, VY, VZ = 3, 4, 5
 PHI, THETA, PSI = 6, 7, 8
+P, Q, R = 9, 10, 11
 
 NAMES = ("x", "y", "z", "vx", "vy", "vz", "phi", "theta", "psi", "p", "q", "r")
 

@@ -26,7 +26,8 @@ import numpy as np
 
 from uavgames.constants import G
 from uavgames.errors import NotFiniteError, ShapeError
-from uavgames.models.layout import EULER, N_STATE, OMEGA, POS, VEL
+from uavgames.models.layout import EULER, N_STATE, OMEGA, PHI, POS, PSI, THETA, VEL, VX, VY, VZ
+from uavgames.models.layout import P as P_, Q as Q_, R as R_
 
 
 def _positive(name: str, value: float) -> float:
@@ -205,23 +206,23 @@ def dynamics(x: np.ndarray, mu: np.ndarray, tau: np.ndarray, params: QuadrotorPa
     (..., 12) array
     """
     # Written out component-wise (no np.cross / np.stack): this is the hot path.
-    phi, theta, psi = x[..., 6], x[..., 7], x[..., 8]
-    p, q, r = x[..., 9], x[..., 10], x[..., 11]
+    phi, theta, psi = x[..., PHI], x[..., THETA], x[..., PSI]
+    p, q, r = x[..., P_], x[..., Q_], x[..., R_]
     sf, cf = np.sin(phi), np.cos(phi)
     st, ct = np.sin(theta), np.cos(theta)
     sp, cp = np.sin(psi), np.cos(psi)
     dx = np.empty_like(x)
     dx[..., POS] = x[..., VEL]
     a = np.asarray(mu) / params.mass
-    dx[..., 3] = a * (sf * sp + cf * st * cp)  # (2.6)
-    dx[..., 4] = a * (-sf * cp + cf * st * sp)
-    dx[..., 5] = a * (cf * ct) - params.g
+    dx[..., VX] = a * (sf * sp + cf * st * cp)  # (2.6)
+    dx[..., VY] = a * (-sf * cp + cf * st * sp)
+    dx[..., VZ] = a * (cf * ct) - params.g
     w = q * sf + r * cf  # inverse of (2.1)
-    dx[..., 6] = p + w * (st / ct)
-    dx[..., 7] = q * cf - r * sf
-    dx[..., 8] = w / ct
+    dx[..., PHI] = p + w * (st / ct)
+    dx[..., THETA] = q * cf - r * sf
+    dx[..., PSI] = w / ct
     ix, iy, iz = params.inertia
-    dx[..., 9] = (tau[..., 0] - (iz - iy) * q * r) / ix  # Euler: I w' = tau - w x I w
-    dx[..., 10] = (tau[..., 1] - (ix - iz) * r * p) / iy
-    dx[..., 11] = (tau[..., 2] - (iy - ix) * p * q) / iz
+    dx[..., P_] = (tau[..., 0] - (iz - iy) * q * r) / ix  # Euler: I w' = tau - w x I w
+    dx[..., Q_] = (tau[..., 1] - (ix - iz) * r * p) / iy
+    dx[..., R_] = (tau[..., 2] - (iy - ix) * p * q) / iz
     return dx

@@ -18,7 +18,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from uavgames.errors import NotFiniteError, ShapeError
+from uavgames.errors import DelayError, NotFiniteError, ShapeError
+
+#: Largest number of steps :func:`simulate_dde` takes before refusing.
+MAX_STEPS = 2_000_000
 from uavgames.linalg.checks import as_matrix
 
 
@@ -63,9 +66,15 @@ def simulate_dde(A0, A1, tau: float, x0, t_final: float, dt: float = 0.01, distr
         raise NotFiniteError("x0 contains NaN or inf")
     tau = float(tau)
     if not np.isfinite(tau) or tau < 0:
-        raise ValueError(f"tau must be a finite delay >= 0 s, got {tau!r}")
+        raise DelayError(f"tau must be a finite delay >= 0 s, got {tau!r}")
+    for name, v in (("t_final", t_final), ("dt", dt)):
+        if not (np.isfinite(v) and v > 0):
+            raise ValueError(f"{name} must be a positive finite time, got {v!r}")
     if tau > 0:
         dt = min(dt, tau / 2)
+    if t_final / dt > MAX_STEPS:
+        raise DelayError(f"tau = {tau:g} s needs steps <= tau/2: {t_final / dt:.3g} steps over {t_final} s exceed "
+                         f"{MAX_STEPS}; use tau = 0 (no delay) or a delay >= {2 * t_final / MAX_STEPS:.2g} s")
     steps = max(1, int(np.ceil(t_final / dt - 1e-9)))
     h = t_final / steps
     if tau == 0:

@@ -351,6 +351,8 @@ def _run(
         out_of_bounds = alive & ~np.all(np.abs(x) <= bounds, axis=-1)  # also True for NaN
         if np.any(out_of_bounds):
             t_next = (k + 1) * Tc
+            # an agent whose step produced NaN/inf keeps its last finite state: no NaN is stored
+            x = np.where(np.all(np.isfinite(x), axis=-1, keepdims=True), x, x_prev)
             if not independent:
                 reason, why = _bad_state(x, cfg)
                 exit_reason, message = reason, f"{why} at t = {t_next:.4g} s"
