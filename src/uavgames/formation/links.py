@@ -31,7 +31,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from uavgames.errors import LinkModelError, RateError, ShapeError
+from uavgames.errors import LinkModelError, ShapeError
+from uavgames.sim.integrate import whole_multiple
 
 __all__ = ["DelaySpec", "LossSpec", "LinkBuffer", "LinkModelError", "link_delays"]
 
@@ -167,12 +168,9 @@ class LinkBuffer:
 
     def __init__(self, src: np.ndarray, link_delay, delivered: np.ndarray, control_dt: float,
                  packet_period: float, n_steps: int, n_nodes: int, width: int, interpolate: bool) -> None:
-        ratio = packet_period / control_dt
-        if abs(ratio - round(ratio)) > 1e-9 * max(1.0, ratio) or round(ratio) < 1:
-            raise RateError(f"packet_period {packet_period} s must be a whole multiple of control_dt "
-                            f"{control_dt} s")
+        every = whole_multiple(packet_period, control_dt, "packet_period", "control_dt")
         self.src = np.asarray(src, int)
-        self.every = int(round(ratio))
+        self.every = every
         self.Tp = packet_period
         self.delay = link_delay
         self.delivered = delivered

@@ -7,6 +7,8 @@ from typing import Callable
 
 import numpy as np
 
+from uavgames.errors import RateError
+
 Deriv = Callable[[np.ndarray], np.ndarray]
 
 
@@ -28,3 +30,18 @@ INTEGRATORS: dict[str, Callable[[Deriv, np.ndarray, float], np.ndarray]] = {
     "rk4": rk4_step,
     "euler": euler_step,
 }
+
+
+def whole_multiple(period: float, base: float, what: str, base_name: str) -> int:
+    """``period / base`` as an integer >= 1, or :class:`~uavgames.errors.RateError`.
+
+    Used for every rate that must fit another: the control period on the
+    integration step, a link's packet period on the control period.
+    """
+    ratio = period / base
+    n = round(ratio)
+    if abs(ratio - n) > 1e-9 * max(1.0, ratio) or n < 1:
+        raise RateError(f"{what} = {period} s is not a whole multiple of {base_name} = {base} s (ratio "
+                        f"{ratio:.6g}); choose {what} = n * {base_name} for an integer n >= 1, e.g. "
+                        f"{max(1, n) * base:.6g} s")
+    return int(n)

@@ -7,6 +7,15 @@ import numpy as np
 from uavgames.sim.result import SimResult
 
 
+def _per_agent(err: np.ndarray, valid: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """RMS, max and last value over each agent's own samples; err, valid (K, N) -> three (N,)."""
+    n_valid = np.maximum(valid.sum(axis=0), 1)
+    rms = np.sqrt(np.sum(np.where(valid, err**2, 0.0), axis=0) / n_valid)
+    mx = np.max(np.where(valid, err, 0.0), axis=0)
+    final = err[n_valid - 1, np.arange(err.shape[1])]
+    return rms, mx, final
+
+
 def tracking_metrics(result: SimResult, *, t_traj_end: float | None = None, weight: float | None = None,
                      hover_window: float = 2.0) -> dict[str, float]:
     """Tracking metrics of a run (worst agent where there are several).
@@ -39,14 +48,12 @@ def tracking_metrics(result: SimResult, *, t_traj_end: float | None = None, weig
     err = np.linalg.norm(result.position_error, axis=-1)  # (K, N)
     t = result.t
     valid = result.valid  # samples of each agent's own run (frozen agents excluded)
-    n_valid = np.maximum(valid.sum(axis=0), 1)
-    last = n_valid - 1
-    cols = np.arange(err.shape[1])
+    rms, mx, final = _per_agent(err, valid)
     finished = result.agent_exit == "finished"
     out = {
-        "rms_position_error_m": float(np.max(np.sqrt(np.sum(np.where(valid, err**2, 0.0), axis=0) / n_valid))),
-        "max_position_error_m": float(np.max(np.where(valid, err, 0.0))),
-        "final_position_error_m": float(np.max(err[last, cols])),
+        "rms_position_error_m": float(np.max(rms)),
+        "max_position_error_m": float(np.max(mx)),
+        "final_position_error_m": float(np.max(final)),
         "t_end_s": float(t[-1]),
         "n_agents": int(err.shape[1]),
         "n_finished": int(np.sum(finished)),
@@ -80,11 +87,7 @@ def formation_metrics(result: SimResult) -> dict:
         ``leader_rms_tracking_error_m``.
     """
     err = np.linalg.norm(result.position_error, axis=-1)  # (K, N+1)
-    valid = result.valid
-    n_valid = np.maximum(valid.sum(axis=0), 1)
-    rms = np.sqrt(np.sum(np.where(valid, err**2, 0.0), axis=0) / n_valid)
-    mx = np.max(np.where(valid, err, 0.0), axis=0)
-    final = err[n_valid - 1, np.arange(err.shape[1])]
+    rms, mx, final = _per_agent(err, result.valid)
     return {
         "rms_formation_error_m": rms[1:].tolist(),
         "max_formation_error_m": mx[1:].tolist(),

@@ -28,7 +28,7 @@ from uavgames.control.inversion import desired_attitude, feasible_force
 from uavgames.errors import RateError, ShapeError
 from uavgames.models.layout import EULER, N_STATE, OMEGA, PHI, POS, THETA, VEL
 from uavgames.models.quadrotor import QuadrotorParams, check_state, dynamics, rotor_wrench
-from uavgames.sim.integrate import INTEGRATORS
+from uavgames.sim.integrate import INTEGRATORS, whole_multiple
 from uavgames.sim.result import ExitReason, SimResult
 
 Progress = Callable[[float], None]
@@ -130,13 +130,7 @@ class SimConfig:
             v = float(getattr(self, name))
             if not np.isfinite(v) or v <= 0:
                 raise RateError(f"{name} must be a positive finite time in seconds, got {v!r}")
-        ratio = self.control_dt / self.dt
-        if abs(ratio - round(ratio)) > 1e-9 * max(1.0, ratio) or round(ratio) < 1:
-            raise RateError(
-                f"control_dt = {self.control_dt} s is not a whole multiple of dt = {self.dt} s "
-                f"(ratio {ratio:.6g}); choose dt = control_dt / n for an integer n, e.g. dt = "
-                f"{self.control_dt / max(1, round(ratio)):.6g}"
-            )
+        whole_multiple(self.control_dt, self.dt, "control_dt", "dt")
         steps = self.t_final / self.control_dt
         if abs(steps - round(steps)) > 1e-6 * max(1.0, steps):
             raise RateError(
