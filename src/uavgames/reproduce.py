@@ -232,6 +232,21 @@ def row_theorem4() -> Row:
                FAILS if not r.feasible else HOLDS)
 
 
+def row_packet_loss() -> Row:
+    """Section 2.4.1: the links 'tolerate up to 10% packet loss'."""
+    lossy, b = _run_builtin("formation-directed-loss")
+    clean, _ = _run_builtin("formation-directed")
+    lm, cm = lossy.metrics, clean.metrics
+    ok = lossy.exit_reason.value == "finished" and lm["worst_final_formation_error_m"] < 0.01
+    rate = 1.0 - float(b.law.delivered[1:].mean())
+    return Row("formation-directed-loss: (2.59), 100 Hz packets, 10 % Bernoulli loss (section 2.4.1)",
+               "the UDP links tolerate up to 10 % packet loss",
+               f"worst rms formation error {lm['worst_rms_formation_error_m']:.3f} m, final "
+               f"{lm['worst_final_formation_error_m']:.2e} m (loss drawn: {100 * rate:.1f} %)",
+               f"same run without loss or packetisation: rms {cm['worst_rms_formation_error_m']:.3f} m",
+               HOLDS if ok else FAILS)
+
+
 EXPERIMENTS: dict[str, Callable[[], Row]] = {
     "error-matrix": row_error_matrix,
     "hover": row_hover,
@@ -244,6 +259,7 @@ EXPERIMENTS: dict[str, Callable[[], Row]] = {
     "fig6-vs-fig7": row_fig6_vs_fig7,
     "formation-2uav-circle": lambda: _row_formation("formation-2uav-circle", "Figs 13, 15"),
     "formation-2uav-figure8": lambda: _row_formation("formation-2uav-figure8", "Figs 12, 14"),
+    "packet-loss": row_packet_loss,
     "theorem2": row_theorem2,
     "theorem3-delay": row_theorem3,
     "fig8-physical": row_fig8_physical,

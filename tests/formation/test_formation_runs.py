@@ -48,13 +48,14 @@ def test_law_forces_equal_per_agent_distributed_computation_with_delays(loss):
 
 
 @pytest.fixture(scope="module", params=["formation-undirected", "formation-directed", "formation-2uav-circle",
-                                        "formation-2uav-figure8"])
+                                        "formation-2uav-figure8", "formation-directed-loss"])
 def no_delay_run(request):
     res, b = simulate_scenario(load_scenario(request.param))
     return request.param, res, b
 
 
 def test_no_delay_formations_converge(no_delay_run):
+    """Seed graphs without delay (the last one with 100 Hz packets and 10 % loss, section 2.4.1)."""
     name, res, b = no_delay_run
     m = res.metrics
     assert res.exit_reason.value == "finished", res.message
