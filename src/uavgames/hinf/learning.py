@@ -114,8 +114,20 @@ class ProbingNoise:
         return eu, ed
 
 
+class _Groups:
+    """Shared views of a sampled data set made of ``n_groups`` intervals of ``steps`` samples."""
+
+    @property
+    def T(self) -> float:
+        return self.steps * self.dt
+
+    @property
+    def n_groups(self) -> int:
+        return int(self.starts.size)
+
+
 @dataclass(frozen=True, eq=False)
-class StateData:
+class StateData(_Groups):
     """Sampled state data for Algorithm 3 (no model inside).
 
     Attributes
@@ -138,20 +150,12 @@ class StateData:
     d: FloatArray
 
     @property
-    def T(self) -> float:
-        return self.steps * self.dt
-
-    @property
-    def n_groups(self) -> int:
-        return int(self.starts.size)
-
-    @property
     def t(self) -> FloatArray:
         return self.dt * np.arange(self.x.shape[0])
 
 
 @dataclass(frozen=True, eq=False)
-class OutputData:
+class OutputData(_Groups):
     """Sampled output data for Algorithm 4: ``y``, ``u``, ``d`` only (no state)."""
 
     dt: float
@@ -160,14 +164,6 @@ class OutputData:
     y: FloatArray
     u: FloatArray
     d: FloatArray
-
-    @property
-    def T(self) -> float:
-        return self.steps * self.dt
-
-    @property
-    def n_groups(self) -> int:
-        return int(self.starts.size)
 
     @property
     def t(self) -> FloatArray:

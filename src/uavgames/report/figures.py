@@ -52,6 +52,22 @@ def _legend_handles(colors: list, with_desired: bool, names: list[str] | None = 
     return handles, labels
 
 
+def _actual_vs_desired(actual, desired, t, comps, unit, colors, names, title, what, path) -> pathlib.Path:
+    """Three stacked panels, one per component: each agent solid, its desired value dashed."""
+    fig = Figure(figsize=(8.0, 7.0), layout="constrained")
+    axes = fig.subplots(3, 1, sharex=True)
+    for c, (axc, name) in enumerate(zip(axes, comps)):
+        for j in range(actual.shape[1]):
+            axc.plot(t, actual[:, j, c], color=colors[j], lw=1.5)
+            axc.plot(t, desired[:, j, c], color=colors[j], ls="--", lw=1.0)
+        axc.set_ylabel(f"{name} [{unit}]")
+        axc.grid(True, alpha=0.3)
+    axes[-1].set_xlabel("time [s]")
+    axes[0].legend(*_legend_handles(colors, True, names), loc="best", fontsize="small", ncol=2)
+    _title(fig, title, what)
+    return _save(fig, path)
+
+
 def tracking_figures(
     result: SimResult,
     out_dir: str | os.PathLike,
@@ -123,33 +139,11 @@ def tracking_figures(
     _title(fig, title, "3-D path")
     paths.append(_save(fig, out / f"{prefix}path3d.png"))
 
-    # (b) position vs time
-    fig = Figure(figsize=(8.0, 7.0), layout="constrained")
-    axes = fig.subplots(3, 1, sharex=True)
-    for c, (axc, name) in enumerate(zip(axes, ("x", "y", "z"))):
-        for j in range(n):
-            axc.plot(t, pos[:, j, c], color=colors[j], lw=1.5)
-            axc.plot(t, pos_ref[:, j, c], color=colors[j], ls="--", lw=1.0)
-        axc.set_ylabel(f"{name} [m]")
-        axc.grid(True, alpha=0.3)
-    axes[-1].set_xlabel("time [s]")
-    axes[0].legend(*_legend_handles(colors, True, names), loc="best", fontsize="small", ncol=2)
-    _title(fig, title, "position")
-    paths.append(_save(fig, out / f"{prefix}position.png"))
-
-    # (c) attitude vs time
-    fig = Figure(figsize=(8.0, 7.0), layout="constrained")
-    axes = fig.subplots(3, 1, sharex=True)
-    for c, (axc, name) in enumerate(zip(axes, ("roll phi", "pitch theta", "yaw psi"))):
-        for j in range(n):
-            axc.plot(t, eta_deg[:, j, c], color=colors[j], lw=1.5)
-            axc.plot(t, eta_des_deg[:, j, c], color=colors[j], ls="--", lw=1.0)
-        axc.set_ylabel(f"{name} [deg]")
-        axc.grid(True, alpha=0.3)
-    axes[-1].set_xlabel("time [s]")
-    axes[0].legend(*_legend_handles(colors, True, names), loc="best", fontsize="small", ncol=2)
-    _title(fig, title, "Euler angles")
-    paths.append(_save(fig, out / f"{prefix}attitude.png"))
+    # (b) position vs time, (c) attitude vs time
+    paths.append(_actual_vs_desired(pos, pos_ref, t, ("x", "y", "z"), "m", colors, names, title, "position",
+                                    out / f"{prefix}position.png"))
+    paths.append(_actual_vs_desired(eta_deg, eta_des_deg, t, ("roll phi", "pitch theta", "yaw psi"), "deg",
+                                    colors, names, title, "Euler angles", out / f"{prefix}attitude.png"))
 
     # (d) controls vs time
     fig = Figure(figsize=(8.0, 8.0), layout="constrained")
