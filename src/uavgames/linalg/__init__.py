@@ -37,12 +37,18 @@ from uavgames.linalg.observability import (
     uncontrollable_modes,
     unobservable_modes,
 )
-from uavgames.linalg.riccati import (
+from uavgames.linalg.iteration import (
     KleinmanResult,
+    PolicyIteration,
+    PolicyStep,
+    iteration_budget,
+    kleinman,
+    policy_iteration,
+)
+from uavgames.linalg.riccati import (
     RiccatiSolution,
     gare_residual,
     hamiltonian_matrix,
-    kleinman,
     require_stabilizable,
     solve_gare,
     solve_gare_hamiltonian,
@@ -79,13 +85,18 @@ __all__ = [
     "lyapunov_residual",
     # riccati
     "RiccatiSolution",
-    "KleinmanResult",
     "solve_gare",
     "solve_gare_hamiltonian",
-    "kleinman",
     "gare_residual",
     "hamiltonian_matrix",
     "require_stabilizable",
+    # policy iteration (Kleinman-type loops) and the Newton-Kleinman solver
+    "policy_iteration",
+    "PolicyIteration",
+    "PolicyStep",
+    "iteration_budget",
+    "kleinman",
+    "KleinmanResult",
     # vec
     "vec",
     "unvec",

@@ -34,38 +34,28 @@ below turn every one of these into a ``RiccatiError``.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg as sla
 from numpy.typing import ArrayLike, NDArray
 
-from uavgames.errors import (
-    ConvergenceError,
-    LyapunovError,
-    NotStabilizableError,
-    NotStabilizingError,
-    RiccatiError,
-    ShapeError,
-)
+from uavgames.core.arrays import readonly
+from uavgames.errors import NotStabilizableError, RiccatiError, ShapeError
 from uavgames.linalg.checks import (
     as_matrix,
     as_positive_scalar,
     as_square,
     require_pd,
     require_psd,
-    spectral_abscissa,
     symmetrize,
 )
-from uavgames.linalg.lyapunov import solve_lyapunov
 from uavgames.linalg.observability import uncontrollable_modes, unobservable_modes
 
 __all__ = [
     "RiccatiSolution",
-    "KleinmanResult",
     "solve_gare",
     "solve_gare_hamiltonian",
-    "kleinman",
     "gare_residual",
     "hamiltonian_matrix",
     "require_stabilizable",
@@ -79,12 +69,6 @@ _ASYM_RTOL = 1e-8
 _PSD_RTOL = 1e-9
 #: Closed loop must satisfy max Re eig < -_HURWITZ_RTOL * max(1, ||A_cl||_2).
 _HURWITZ_RTOL = 1e-12
-
-
-def _frozen(X: NDArray) -> NDArray:
-    X = np.array(X, copy=True)
-    X.setflags(write=False)
-    return X
 
 
 @dataclass(frozen=True, eq=False)
@@ -128,36 +112,10 @@ class RiccatiSolution:
         return self.L is not None
 
 
-@dataclass(frozen=True, eq=False)
-class KleinmanResult:
-    """Result of :func:`kleinman`.
-
-    Attributes
-    ----------
-    P, K, L :
-        Final iterate (verified like a :class:`RiccatiSolution`).
-    solution : RiccatiSolution
-        The verified final solution (``method == "kleinman"``).
-    history : tuple of float
-        ``history[k-1] = ||P_k - P_{k-1}||_F`` for ``k = 1..iterations-1``
-        (``P_0`` is the cost of the initial gains).
-    iterates : tuple of ndarray
-        ``P_0, P_1, ...``: the solution of every Lyapunov equation.
-    iterations : int
-        Number of Lyapunov equations solved (``len(iterates)``).
-    """
-
-    P: FloatArray
-    K: FloatArray
-    L: FloatArray | None
-    solution: RiccatiSolution
-    history: tuple[float, ...]
-    iterates: tuple[FloatArray, ...] = field(repr=False)
-    iterations: int
-
-
 @dataclass(frozen=True)
-class _Problem:
+class RiccatiProblem:
+    """Validated (G)ARE data (internal to :mod:`uavgames.linalg`; :func:`~uavgames.linalg.kleinman` uses it)."""
+
     A: FloatArray
     B: FloatArray
     Q: FloatArray
@@ -194,14 +152,15 @@ def require_stabilizable(A: ArrayLike, B: ArrayLike) -> None:
         )
 
 
-def _prepare(
+def prepare_problem(
     A: ArrayLike,
     B: ArrayLike,
     Q: ArrayLike,
     R: ArrayLike,
     D: ArrayLike | None,
     gamma: float | None,
-) -> _Problem:
+) -> RiccatiProblem:
+    """Check the inputs of every (G)ARE solver (shapes, definiteness, stabilizability) once."""
     A_ = as_square("A", A)
     n = A_.shape[0]
     if n == 0:
@@ -241,10 +200,11 @@ def _prepare(
     if D_ is not None:
         S = S - (D_ @ D_.T) / g**2  # type: ignore[operator]
     S = symmetrize(S)
-    return _Problem(A_, B_, Q_, R_, D_, g, Rinv_Bt, S)
+    return RiccatiProblem(A_, B_, Q_, R_, D_, g, Rinv_Bt, S)
 
 
-def _residual(prob: _Problem, P: FloatArray) -> float:
+def problem_residual(prob: RiccatiProblem, P: FloatArray) -> float:
+    """:func:`gare_residual` of ``P`` for already validated data."""
     PA = P @ prob.A
     BP = prob.B.T @ P
     T3 = BP.T @ (prob.Rinv_Bt @ P)
@@ -282,12 +242,12 @@ def gare_residual(
     ShapeError, NotFiniteError, NotPositiveDefiniteError, NotStabilizableError
         As for :func:`solve_gare`.
     """
-    prob = _prepare(A, B, Q, R, D, gamma)
+    prob = prepare_problem(A, B, Q, R, D, gamma)
     P_ = as_square("P", P, prob.A.shape[0])
-    return _residual(prob, P_)
+    return problem_residual(prob, P_)
 
 
-def _gamma_hint(prob: _Problem) -> str:
+def _gamma_hint(prob: RiccatiProblem) -> str:
     if prob.game:
         return (
             f" gamma = {prob.gamma:.6g} may be below the critical attenuation level gamma* "
@@ -304,7 +264,7 @@ def _gamma_hint(prob: _Problem) -> str:
     return " Check that (Q, A) is detectable and that A, B, Q, R are well scaled."
 
 
-def _verify(prob: _Problem, P_raw: FloatArray, method: str, rtol: float) -> RiccatiSolution:
+def verify_solution(prob: RiccatiProblem, P_raw: FloatArray, method: str, rtol: float) -> RiccatiSolution:
     """Run every check on a raw solver output and build the solution object."""
     who = {"scipy": "solve_gare", "hamiltonian": "solve_gare_hamiltonian", "kleinman": "kleinman"}[method]
     eq = "game Riccati equation" if prob.game else "Riccati equation (CARE)"
@@ -319,7 +279,7 @@ def _verify(prob: _Problem, P_raw: FloatArray, method: str, rtol: float) -> Ricc
             "the problem is badly conditioned." + _gamma_hint(prob)
         )
     P = symmetrize(P_raw)
-    res = _residual(prob, P)
+    res = problem_residual(prob, P)
     if not res <= rtol:
         raise RiccatiError(
             f"{who}: the solution of the {eq} has relative residual {res:.3g} > rtol = {rtol:.3g}, "
@@ -344,11 +304,11 @@ def _verify(prob: _Problem, P_raw: FloatArray, method: str, rtol: float) -> Ricc
             f"real part {alpha:.6g} >= 0." + _gamma_hint(prob)
         )
     return RiccatiSolution(
-        P=_frozen(P),
-        K=_frozen(K),
-        L=None if L is None else _frozen(L),
-        A_cl=_frozen(A_cl),
-        eigenvalues=_frozen(eig),
+        P=readonly(P, dtype=None),
+        K=readonly(K, dtype=None),
+        L=None if L is None else readonly(L, dtype=None),
+        A_cl=readonly(A_cl, dtype=None),
+        eigenvalues=readonly(eig, dtype=None),
         residual=res,
         gamma=prob.gamma,
         method=method,
@@ -407,7 +367,7 @@ def solve_gare(
         No stabilizing PSD solution was found (e.g. ``gamma <= gamma*``), or
         SciPy failed, or its answer fails the residual/symmetry/PSD/Hurwitz checks.
     """
-    prob = _prepare(A, B, Q, R, D, gamma)
+    prob = prepare_problem(A, B, Q, R, D, gamma)
     if prob.D is None:
         B_aug, R_aug = prob.B, prob.R
     else:
@@ -420,7 +380,7 @@ def solve_gare(
         raise RiccatiError(
             f"solve_gare: scipy.linalg.solve_continuous_are failed ({str(exc).strip()})." + _gamma_hint(prob)
         ) from exc
-    return _verify(prob, P, "scipy", rtol)
+    return verify_solution(prob, P, "scipy", rtol)
 
 
 def hamiltonian_matrix(
@@ -438,11 +398,11 @@ def hamiltonian_matrix(
     corresponds to the stable one.  ``gamma > gamma*`` requires (among other
     things) that ``H`` has no imaginary-axis eigenvalues.
     """
-    prob = _prepare(A, B, Q, R, D, gamma)
+    prob = prepare_problem(A, B, Q, R, D, gamma)
     return _hamiltonian(prob)
 
 
-def _hamiltonian(prob: _Problem) -> FloatArray:
+def _hamiltonian(prob: RiccatiProblem) -> FloatArray:
     return np.block([[prob.A, -prob.S], [-prob.Q, -prob.A.T]])
 
 
@@ -484,7 +444,7 @@ def solve_gare_hamiltonian(
     Same as :func:`solve_gare`; a ``RiccatiError`` in particular when ``H``
     has imaginary-axis eigenvalues or ``U1`` is singular.
     """
-    prob = _prepare(A, B, Q, R, D, gamma)
+    prob = prepare_problem(A, B, Q, R, D, gamma)
     n = prob.A.shape[0]
     H = _hamiltonian(prob)
     hnorm = max(1.0, float(np.linalg.norm(H, 2)))
@@ -509,158 +469,4 @@ def solve_gare_hamiltonian(
             f"[I; P] (U1 is singular, cond = {s[0] / max(s[-1], np.finfo(float).tiny):.3g})." + _gamma_hint(prob)
         )
     P = np.linalg.solve(U1.T, U2.T).T
-    return _verify(prob, P, "hamiltonian", rtol)
-
-
-def kleinman(
-    A: ArrayLike,
-    B: ArrayLike,
-    Q: ArrayLike,
-    R: ArrayLike,
-    K0: ArrayLike,
-    D: ArrayLike | None = None,
-    gamma: float | None = None,
-    tol: float = 1e-12,
-    max_iter: int = 100,
-    *,
-    L0: ArrayLike | None = None,
-    rtol: float = 1e-9,
-) -> KleinmanResult:
-    """Newton-Kleinman iteration for the CARE and the game ARE.
-
-    Exactly what it does: set ``K_0 = K0`` and ``L_0 = L0`` (zeros when
-    omitted; only with ``D``), and for ``k = 0, 1, ...``
-
-    1. ``A_k = A - B K_k + D L_k`` (``A - B K_k`` for the CARE); require it Hurwitz;
-    2. solve the Lyapunov equation (policy evaluation)
-       ``A_k' P_k + P_k A_k + Q + K_k' R K_k - gamma^2 L_k' L_k = 0``
-       with :func:`~uavgames.linalg.solve_lyapunov`;
-    3. update both players simultaneously (policy improvement)
-       ``K_{k+1} = R^-1 B' P_k``, ``L_{k+1} = gamma^-2 D' P_k``;
-    4. stop when ``||P_k - P_{k-1}||_F <= tol * max(1, ||P_k||_F)`` or the
-       relative GARE residual of ``P_k`` is ``<= tol``.
-
-    Steps 1-3 are Newton's method on the Riccati operator
-    ``Ric(P) = A'P + PA - P S P + Q`` (``S = BR^-1B' - gamma^-2 DD'``):
-    ``P_k`` solves ``(A - S P_{k-1})' P + P (A - S P_{k-1}) + P_{k-1} S P_{k-1} + Q = 0``.
-    For the CARE (``D is None``) this is Kleinman (1968): from any
-    stabilizing ``K0`` every ``A_k`` is Hurwitz, ``P_0 >= P_1 >= ... >= P``
-    and convergence is quadratic.  With a disturbance player (the
-    simultaneous update used in Lanzon et al. 2008's setting / zero-sum game
-    policy iteration) only local quadratic convergence holds; each ``A_k`` is
-    therefore checked and loss of stability raises ``ConvergenceError``.  A
-    good start is ``K0`` = the CARE gain and ``L0 = 0``.
-
-    Parameters
-    ----------
-    A, B, Q, R, D, gamma :
-        As for :func:`solve_gare`.
-    K0 : array_like, shape (m, n)
-        Initial control gain; ``A - B K0 + D L0`` must be Hurwitz.
-    tol : float, default 1e-12
-        Relative step (or residual) tolerance of the stopping rule.
-    max_iter : int, default 100
-        Maximum number of Lyapunov solves.
-    L0 : array_like, shape (q, n), optional
-        Initial disturbance gain (game only); zeros by default.
-    rtol : float, default 1e-9
-        Residual bound of the final verification (as in :func:`solve_gare`).
-
-    Returns
-    -------
-    KleinmanResult
-        Final ``P``, ``K``, ``L``, the verified ``solution``, the step norms
-        ``history`` and the ``iterates``.
-
-    Raises
-    ------
-    NotStabilizingError
-        ``A - B K0 (+ D L0)`` is not Hurwitz.
-    ConvergenceError
-        Not converged within ``max_iter`` solves, or an iterate lost stability.
-    RiccatiError
-        The converged ``P`` fails the final checks (e.g. not PSD because
-        ``gamma < gamma*``).
-    ShapeError, NotFiniteError, NotPositiveDefiniteError, NotStabilizableError
-        Invalid inputs, as for :func:`solve_gare`.
-    """
-    prob = _prepare(A, B, Q, R, D, gamma)
-    n = prob.A.shape[0]
-    m = prob.B.shape[1]
-    if int(max_iter) < 1:
-        raise ConvergenceError(f"max_iter must be >= 1, got {max_iter}; pass a positive iteration budget.")
-    K = as_matrix("K0", K0, (m, n))
-    if prob.D is None:
-        if L0 is not None:
-            raise ShapeError("L0 was given without D; pass D and gamma for the game, or drop L0.")
-        L = None
-    else:
-        q = prob.D.shape[1]
-        L = np.zeros((q, n)) if L0 is None else as_matrix("L0", L0, (q, n))
-
-    def closed(Kk: FloatArray, Lk: FloatArray | None) -> FloatArray:
-        Ak = prob.A - prob.B @ Kk
-        if Lk is not None:
-            Ak = Ak + prob.D @ Lk  # type: ignore[operator]
-        return Ak
-
-    Ak = closed(K, L)
-    alpha = spectral_abscissa(Ak)
-    if not alpha < 0:
-        cl = "A - B K0 + D L0" if prob.game else "A - B K0"
-        raise NotStabilizingError(
-            f"kleinman: the initial gain does not stabilize the plant: {cl} has an eigenvalue with real "
-            f"part {alpha:.6g} >= 0; pass a stabilizing K0 (e.g. from pole placement or from solve_gare "
-            "with other weights)."
-        )
-
-    iterates: list[FloatArray] = []
-    history: list[float] = []
-    converged = False
-    for k in range(int(max_iter)):
-        Qk = prob.Q + K.T @ prob.R @ K
-        if L is not None:
-            Qk = Qk - prob.gamma**2 * (L.T @ L)  # type: ignore[operator]
-        try:
-            P = solve_lyapunov(Ak, symmetrize(Qk))
-        except LyapunovError as exc:
-            raise ConvergenceError(f"kleinman: the Lyapunov equation of iterate {k} failed: {exc}") from exc
-        iterates.append(P)
-        if k > 0:
-            step = float(np.linalg.norm(P - iterates[-2]))
-            history.append(step)
-            if step <= tol * max(1.0, float(np.linalg.norm(P))) or _residual(prob, P) <= tol:
-                converged = True
-                break
-        elif _residual(prob, P) <= tol:
-            converged = True
-            break
-        K, L = prob.gains(P)
-        Ak = closed(K, L)
-        alpha = spectral_abscissa(Ak)
-        if not alpha < 0:
-            hint = (
-                f" gamma = {prob.gamma:.6g} may be too close to or below gamma*: increase gamma or start "
-                "from a better K0 (e.g. the CARE gain)."
-                if prob.game
-                else " This should not happen for the CARE; the problem is probably badly scaled."
-            )
-            raise ConvergenceError(
-                f"kleinman: iterate {k + 1} lost closed-loop stability (spectral abscissa {alpha:.6g})." + hint
-            )
-    if not converged:
-        last = history[-1] if history else float("nan")
-        raise ConvergenceError(
-            f"kleinman: not converged after {len(iterates)} iterations (last step ||P_k - P_(k-1)||_F = "
-            f"{last:.3g}, tol = {tol:.3g}); increase max_iter, loosen tol or start closer to the solution."
-        )
-    sol = _verify(prob, iterates[-1], "kleinman", rtol)
-    return KleinmanResult(
-        P=sol.P,
-        K=sol.K,
-        L=sol.L,
-        solution=sol,
-        history=tuple(history),
-        iterates=tuple(_frozen(X) for X in iterates),
-        iterations=len(iterates),
-    )
+    return verify_solution(prob, P, "hamiltonian", rtol)
