@@ -207,7 +207,7 @@ def _noise(plant: HinfPlant, cfg: LearningConfig, rng: np.random.Generator) -> P
 
 def _design_alg3(plant: HinfPlant, cfg: LearningConfig) -> HinfDesign:
     F0 = _model_free_initial_gain(plant, "alg3")
-    ref = _designs._solve_gare_checked(plant)  # the lab's check: gamma > gamma* (RiccatiError naming gamma*)
+    ref = _designs.solve_gare_checked(plant)  # the lab's check: gamma > gamma* (RiccatiError naming gamma*)
     rng = np.random.default_rng(cfg.seed)
     s1 = cfg.groups_for(plant.n, plant.m, plant.p)
     data = collect_data(plant, F0, _noise(plant, cfg, rng), cfg.T, s1, rng, steps=cfg.steps, measure="state")
@@ -236,7 +236,7 @@ def _design_alg4(plant: HinfPlant, cfg: LearningConfig) -> HinfDesign:
             "alg4 uses output data only, so its initial policy must be an output feedback u = -K0 y: F0 must lie in "
             "the row space of C (F0 = K0 C, as the seed's 4.60). Give such an F0."
         )
-    ref = _designs._solve_gare_checked(plant4)  # the lab's check: gamma > gamma* for Q = k C'C
+    ref = _designs.solve_gare_checked(plant4)  # the lab's check: gamma > gamma* for Q = k C'C
     rng = np.random.default_rng(cfg.seed)
     s1 = cfg.groups_for(plant.n, plant.m, plant.p)
     data = collect_data(plant4, F0, _noise(plant4, cfg, rng), cfg.T, s1, rng, steps=cfg.steps, measure="output")

@@ -20,13 +20,21 @@ from types import MappingProxyType
 import numpy as np
 from numpy.typing import ArrayLike
 
+from uavgames.core.arrays import readonly
 from uavgames.errors import ConvergenceError, LyapunovError, NotStabilizingError, RiccatiError
 from uavgames.hinf.certificate import certify
 from uavgames.hinf.plant import HinfPlant
-from uavgames.hinf.result import HinfDesign, IterationRecord, frozen
-from uavgames.linalg import as_matrix, gare_residual, solve_gare, solve_gare_hamiltonian, solve_lyapunov
+from uavgames.hinf.result import HinfDesign, IterationRecord
+from uavgames.linalg import (
+    as_matrix,
+    gare_residual,
+    policy_iteration,
+    solve_gare,
+    solve_gare_hamiltonian,
+    solve_lyapunov,
+)
 
-__all__ = ["nash", "suboptimal", "alg1", "alg2", "initial_gain", "ALG1_VARIANTS"]
+__all__ = ["nash", "suboptimal", "alg1", "alg2", "initial_gain", "solve_gare_checked", "ALG1_VARIANTS"]
 
 #: Algorithm 1 variants: the seed's (4.33) with 1/2 D N and no -gamma^2 N'N term, and the
 #: standard Newton/Kleinman game iteration with D N and -gamma^2 N'N.
@@ -46,7 +54,9 @@ def _gamma_message(plant: HinfPlant, Q=None) -> str:
     return ""
 
 
-def _solve_gare_checked(plant: HinfPlant, Q=None):
+def solve_gare_checked(plant: HinfPlant, Q=None):
+    """:func:`~uavgames.linalg.solve_gare` for the plant (``Q`` replaces ``plant.Q``); a
+    ``RiccatiError`` names gamma* when ``gamma`` is at or below it."""
     Q = plant.Q if Q is None else Q
     try:
         return solve_gare(plant.A, plant.B, Q, plant.R, plant.D, plant.gamma)
@@ -65,16 +75,6 @@ def initial_gain(plant: HinfPlant) -> np.ndarray:
     return np.array(solve_gare(plant.A, plant.B, np.eye(plant.n), plant.R).K)
 
 
-def _require_stabilizing(plant: HinfPlant, F0: np.ndarray, who: str) -> None:
-    alpha = float(np.max(np.linalg.eigvals(plant.A - plant.B @ F0).real))
-    if not alpha < 0:
-        raise NotStabilizingError(
-            f"{who}: the initial gain F0 does not stabilize the plant: A - B F0 has an eigenvalue with real part "
-            f"{alpha:.6g} >= 0. Pass a stabilizing F0 (m x n), e.g. an LQR gain, or omit F0 so that the "
-            "model-based method computes one."
-        )
-
-
 def _design(plant: HinfPlant, method: str, F, P, history, iterations, converged, extras, *, Q=None,
             L=None) -> HinfDesign:
     """Assemble the OPFB result: K = F C+ (4.30), N = gamma^-2 D'P C+ (4.31), certificate."""
@@ -84,15 +84,15 @@ def _design(plant: HinfPlant, method: str, F, P, history, iterations, converged,
     Kx = K @ plant.C
     Nx = N @ plant.C
     cert = certify(plant, Kx, Nx, P, Q=Q)
-    return HinfDesign(method=method, K=frozen(K), N=frozen(N), F=frozen(F), G=frozen(G), P=frozen(P),
-                      Kx=frozen(Kx), Nx=frozen(Nx), iterations=int(iterations), converged=bool(converged),
+    return HinfDesign(method=method, K=readonly(K), N=readonly(N), F=readonly(F), G=readonly(G), P=readonly(P),
+                      Kx=readonly(Kx), Nx=readonly(Nx), iterations=int(iterations), converged=bool(converged),
                       history=tuple(history), certificate=cert, feedback="y",
                       extras=MappingProxyType(dict(extras)))
 
 
 def _record(plant: HinfPlant, k: int, F, P, step: float, **extra) -> IterationRecord:
     G = plant.D.T @ P / plant.gamma**2
-    return IterationRecord(k=k, F=frozen(F), K=frozen(F @ plant.Cplus), N=frozen(G @ plant.Cplus),
+    return IterationRecord(k=k, F=readonly(F), K=readonly(F @ plant.Cplus), N=readonly(G @ plant.Cplus),
                            cost=float(np.trace(P @ plant.X0)), step=float(step),
                            extra=MappingProxyType({k_: float(v) for k_, v in extra.items()}))
 
@@ -109,7 +109,7 @@ def nash(plant: HinfPlant) -> HinfDesign:
     RiccatiError
         ``gamma <= gamma*`` (no stabilizing PSD GARE solution); the message gives gamma*.
     """
-    sol = _solve_gare_checked(plant)
+    sol = solve_gare_checked(plant)
     P = np.array(sol.P)
     ham = solve_gare_hamiltonian(plant.A, plant.B, plant.Q, plant.R, plant.D, plant.gamma)
     diff = float(np.linalg.norm(ham.P - P) / np.linalg.norm(P))
@@ -138,7 +138,7 @@ def suboptimal(plant: HinfPlant, L: ArrayLike | None = None) -> HinfDesign:
     L_ = np.zeros((plant.m, plant.n)) if L_ is None else np.array(L_)
     QL = plant.Q + L_.T @ np.linalg.solve(plant.R, L_)
     QL = 0.5 * (QL + QL.T)
-    sol = _solve_gare_checked(plant, QL)
+    sol = solve_gare_checked(plant, QL)
     P = np.array(sol.P)
     Fe = np.linalg.solve(plant.R, plant.B.T @ P + L_)  # R^-1 (B'P + L), the state gain of (4.9)
     K = Fe @ plant.Cplus
@@ -150,44 +150,48 @@ def suboptimal(plant: HinfPlant, L: ArrayLike | None = None) -> HinfDesign:
 
 
 def _iterate(plant: HinfPlant, F0, step_fn, who: str, tol: float, max_iter: int):
+    """Algorithms 1-2 on :func:`~uavgames.linalg.policy_iteration`: the gains of iterate k are
+    ``(F_{k-1}, P_{k-1})`` (``P_0 = None``), ``step_fn`` gives its ``(A_k, Q_k)``."""
     F0 = as_matrix("F0", F0, (plant.m, plant.n))
-    _require_stabilizing(plant, F0, who)
-    F = F0
-    state = None
-    history = []
-    converged = False
-    P = None
-    for k in range(1, int(max_iter) + 1):
-        Ak, Qk = step_fn(F, state)
-        alpha = float(np.max(np.linalg.eigvals(Ak).real))
-        if not alpha < 0:
-            raise RiccatiError(
-                f"{who}: iterate {k} lost closed-loop stability (spectral abscissa of A_k = {alpha:.6g})."
-                + (_gamma_message(plant) or " Start from a better F0 (e.g. the LQR gain).")
-            )
+
+    def closed_loop(gains):
+        return step_fn(*gains)[0]
+
+    def evaluate(k, gains):
+        Ak, Qk = step_fn(*gains)
         try:
-            P = solve_lyapunov(Ak, 0.5 * (Qk + Qk.T))
+            return solve_lyapunov(Ak, 0.5 * (Qk + Qk.T)), None
         except LyapunovError as exc:
             hint = _gamma_message(plant)
             if hint:
                 raise RiccatiError(f"{who}: the iterates diverge (the Lyapunov equation of iterate {k} failed)."
                                    + hint) from None
             raise ConvergenceError(f"{who}: the Lyapunov equation of iterate {k} failed: {exc}") from None
-        Fn = np.linalg.solve(plant.R, plant.B.T @ P)
-        step = float(np.linalg.norm(Fn - F))
-        # The seed stops on ||F_k - F_(k-1)|| alone; that stops at k = 1 when F0 is already the CARE gain
-        # (N_0 = 0 makes the first step a plain Kleinman step).  Also require P to settle (seed-notes, H3).
-        pstep = float("inf") if state is None else float(np.linalg.norm(P - state))
-        history.append(_record(plant, k, Fn, P, step, P_step=pstep))
-        F, state = Fn, P
-        if step <= tol * max(1.0, float(np.linalg.norm(Fn))) and pstep <= tol * max(1.0, float(np.linalg.norm(P))):
-            converged = True
-            break
-    if not converged:
-        raise ConvergenceError(
-            f"{who}: not converged after {max_iter} iterations (last ||F_k - F_(k-1)||_F = {history[-1].step:.3g}); "
-            "increase max_iter or gamma, or start from a better F0." + _gamma_message(plant)
+
+    def improve(k, P, info, gains):
+        return np.linalg.solve(plant.R, plant.B.T @ P), P
+
+    def unstable(k, alpha):
+        if k == 1:
+            return NotStabilizingError(
+                f"{who}: the initial gain F0 does not stabilize the plant: A - B F0 has an eigenvalue with real part "
+                f"{alpha:.6g} >= 0. Pass a stabilizing F0 (m x n), e.g. an LQR gain, or omit F0 so that the "
+                "model-based method computes one."
+            )
+        return RiccatiError(
+            f"{who}: iterate {k} lost closed-loop stability (spectral abscissa of A_k = {alpha:.6g})."
+            + (_gamma_message(plant) or " Start from a better F0 (e.g. the LQR gain).")
         )
+
+    # The seed stops on ||F_k - F_(k-1)|| alone; that stops at k = 1 when F0 is already the CARE gain
+    # (N_0 = 0 makes the first step a plain Kleinman step).  Also require P to settle (seed-notes, H3).
+    run = policy_iteration(
+        evaluate, improve, (F0, None), tol=tol, max_iter=max_iter, who=who, start=1, gain_of=lambda g: g[0],
+        closed_loop=closed_loop, on_unstable=unstable, check_last=False, step_label="||F_k - F_(k-1)||_F",
+        advice=lambda: "increase max_iter or gamma, or start from a better F0." + _gamma_message(plant),
+    )
+    history = [_record(plant, s.k, s.gains[0], s.P, s.gain_step, P_step=s.P_step) for s in run.steps]
+    F, P = run.gains
     res = gare_residual(plant.A, plant.B, plant.Q, plant.R, P, plant.D, plant.gamma)
     wmin = float(np.linalg.eigvalsh(P)[0])
     if not res <= 1e-9 or wmin < -1e-9 * max(1.0, float(np.linalg.norm(P, 2))):
