@@ -31,7 +31,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from uavgames.errors import LinkModelError, ShapeError
+from uavgames.delay import validate_tau
+from uavgames.errors import DelayError, LinkModelError, ShapeError
 from uavgames.sim.integrate import whole_multiple
 
 __all__ = ["DelaySpec", "LossSpec", "LinkBuffer", "LinkModelError", "link_delays"]
@@ -45,9 +46,14 @@ def _prob(name: str, p: float) -> float:
 
 
 def _delay(name: str, tau) -> np.ndarray:
+    """``tau`` (a scalar or an array of link delays) as floats, each checked by
+    :func:`uavgames.delay.validate_tau`; a bad one is a :class:`LinkModelError`."""
     tau = np.asarray(tau, dtype=float)
-    if not np.all(np.isfinite(tau)) or np.any(tau < 0):
-        raise LinkModelError(f"{name} must be finite and >= 0 seconds; got {np.ravel(tau).tolist()}")
+    try:
+        for t in tau.ravel():
+            validate_tau(t, name)
+    except DelayError as exc:
+        raise LinkModelError(f"{name} must be finite and >= 0 seconds; got {np.ravel(tau).tolist()}") from exc
     return tau
 
 

@@ -1,0 +1,87 @@
+"""Linear time-delay systems: roots, frequency tests, delay margin, LMIs, simulation.
+
+A generic toolkit: all functions are pure functions of matrices; nothing
+reads files or keeps state, and nothing here knows about formations, graphs
+or controllers (the seed's formation matrices are built by
+:mod:`uavgames.formation.matrices`).
+
+Models
+------
+* retarded (seed 2.48):    ``x'(t) = A0 x(t) + A1 x(t - tau)``,
+  characteristic function ``Delta(s) = s I - A0 - A1 e^{-s tau}``;
+* distributed (seed 2.52): ``x'(t) = A0 x(t) + A1 int_{-tau}^0 x(t + s) ds``
+  (the integral is not divided by ``tau``),
+  ``Delta(s) = s I - A0 - A1 (1 - e^{-s tau}) / s``.
+  The quotient has a removable singularity at ``s = 0`` (value ``tau``), so
+  ``Delta(0) = -A0 - tau A1`` and ``s = 0`` is a root only if
+  ``det(A0 + tau A1) = 0``.
+
+What is computed
+----------------
+* :func:`validate_tau` - the one check of a delay (finite, ``>= 0``, scalar).
+* :mod:`~uavgames.delay.frequency`: :func:`sup_rho`,
+  :func:`beta_max_delay_independent` - Theorem 3's frequency test.  With
+  ``A0`` Hurwitz and ``A0 + A1`` Hurwitz, the retarded system is stable for
+  every ``tau >= 0`` **if and only if** ``rho((j w I - A0)^-1 A1) < 1`` for
+  all ``w > 0`` (Chen & Latchman 1995).
+* :mod:`~uavgames.delay.roots`: :func:`characteristic_matrix`,
+  :func:`rightmost_roots` / :func:`characteristic_roots` - exact roots by a
+  Chebyshev collocation of the infinitesimal generator (Breda, Maset and
+  Vermiglio, SIAM J. Sci. Comput. 27, 2005), Newton refinement on
+  ``det Delta``, multiplicities by the argument principle.
+* :mod:`~uavgames.delay.margin`: :func:`delay_margin` - smallest ``tau``
+  that puts a root on the imaginary axis, from the crossing condition,
+  verified by the roots just below and above.
+* :mod:`~uavgames.delay.lmi`: :func:`lmi_seed`, :func:`lmi_corrected`,
+  :func:`lmi_corrected_tau_max` - Theorem 4's LMI (2.57) as printed (never
+  feasible) and the corrected Lyapunov-Krasovskii LMI for the distributed
+  delay.
+* :mod:`~uavgames.delay.simulate`: :func:`simulate_dde` - RK4 time-domain
+  simulation with a constant initial history.
+
+Conventions: roots are sorted by real part, descending (ties: larger
+imaginary part first) and repeated according to multiplicity.
+
+The module constants ``MAX_COLLOCATION_SIZE`` (:mod:`~uavgames.delay.roots`),
+``MARGINAL_MODULUS`` (:mod:`~uavgames.delay.margin`) and ``MAX_STEPS``
+(:mod:`~uavgames.delay.simulate`) are re-exported here for reading; to
+change one, set it on the module that defines it.
+"""
+
+from __future__ import annotations
+
+from uavgames.delay._common import validate_tau
+from uavgames.delay.frequency import BetaMaxResult, SupRhoResult, beta_max_delay_independent, sup_rho
+from uavgames.delay.lmi import LmiResult, lmi_corrected, lmi_corrected_tau_max, lmi_seed
+from uavgames.delay.margin import MARGINAL_MODULUS, DelayMarginResult, delay_margin
+from uavgames.delay.roots import (
+    MAX_COLLOCATION_SIZE,
+    RootsResult,
+    characteristic_matrix,
+    characteristic_roots,
+    rightmost_roots,
+)
+from uavgames.delay.simulate import MAX_STEPS, DDEResult, simulate_dde
+
+__all__ = [
+    "validate_tau",
+    "sup_rho",
+    "SupRhoResult",
+    "beta_max_delay_independent",
+    "BetaMaxResult",
+    "characteristic_matrix",
+    "characteristic_roots",
+    "rightmost_roots",
+    "RootsResult",
+    "delay_margin",
+    "DelayMarginResult",
+    "lmi_seed",
+    "lmi_corrected",
+    "lmi_corrected_tau_max",
+    "LmiResult",
+    "simulate_dde",
+    "DDEResult",
+    "MAX_COLLOCATION_SIZE",
+    "MARGINAL_MODULUS",
+    "MAX_STEPS",
+]

@@ -1,0 +1,379 @@
+"""Delay margin: the smallest delay at which a characteristic root reaches the imaginary axis.
+
+:func:`delay_margin` finds it from the crossing condition (a frequency sweep
+of :mod:`uavgames.delay.frequency`), polishes it on the roots of
+:mod:`uavgames.delay.roots` and verifies it by the rightmost roots just
+below and above.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import scipy.linalg as sla
+from numpy.typing import ArrayLike
+from scipy.optimize import minimize_scalar
+
+from uavgames.delay._common import ComplexArray, FloatArray, _blocks, _pair
+from uavgames.delay.frequency import _grid, _omega_range, _Sweep
+from uavgames.delay.roots import _Char, _contour_moments, characteristic_roots
+from uavgames.linalg.checks import spectral_abscissa
+
+__all__ = ["delay_margin", "DelayMarginResult", "MARGINAL_MODULUS"]
+
+
+@dataclass(frozen=True)
+class DelayMarginResult:
+    """Delay margin of a retarded or distributed-delay system.
+
+    Attributes
+    ----------
+    tau : float
+        Smallest ``tau >= 0`` with a root on the imaginary axis; ``inf`` when
+        there is none (stable independent of delay); ``0.0`` when the system is
+        unstable already at ``tau = 0`` (``stable_at_zero`` is then False).
+    omega : float
+        Crossing frequency [rad/s] (``0.0`` for a real root through ``s = 0``,
+        ``nan`` when ``tau`` is inf or the system is unstable at 0).
+    crossings : tuple of (tau, omega)
+        Every crossing found (first branch ``w tau = arg mu`` at each
+        frequency; later branches are ``tau + 2 pi k / omega``), sorted; the
+        ones more than 2 % above the smallest are estimates to about 1e-4.
+    verified_below, verified_above : bool or None
+        Rightmost root real part < 0 at ``tau (1 - 2e-3)`` / > 0 at
+        ``tau (1 + 2e-3)`` (None when not applicable).
+    method : str
+        ``'frequency-sweep'``, ``'scan'`` (fallback: a crossing found by
+        scanning the rightmost root), ``'unstable-at-zero'``.
+    """
+
+    tau: float
+    omega: float
+    stable_at_zero: bool
+    delay_independent: bool
+    crossings: tuple[tuple[float, float], ...]
+    verified_below: bool | None
+    verified_above: bool | None
+    method: str
+    distributed: bool
+    message: str
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "delay_margin_s": None if math.isinf(self.tau) else self.tau,
+            "omega": None if not math.isfinite(self.omega) else self.omega,
+            "stable_at_zero": self.stable_at_zero,
+            "delay_independent": self.delay_independent,
+            "crossings": [list(c) for c in self.crossings],
+            "verified_below": self.verified_below,
+            "verified_above": self.verified_above,
+            "method": self.method,
+            "distributed": self.distributed,
+            "message": self.message,
+        }
+
+
+#: A crossing whose eigenvalue modulus stays within this of 1 across its grid bracket is not
+#: resolved above rounding (e.g. a defective eigenvalue hugging the unit circle as w -> 0 in the
+#: boundary case beta = 1); it is reported as marginal, not as a crossing.
+MARGINAL_MODULUS = 1e-6
+
+
+class _Crossings:
+    """Search for the frequencies where an eigenvalue ``mu(w)`` of one sweep has modulus 1.
+
+    ``found`` collects ``(w, mu)`` per crossing eigenvalue, ``marginal`` the
+    frequencies of unresolved brackets, ``brackets`` the coarse (1e-4)
+    brackets of a change in the number of eigenvalues outside the unit circle.
+    """
+
+    def __init__(self, sw: _Sweep) -> None:
+        self.sw = sw
+        self.cache: dict[float, ComplexArray] = {}
+        self.found: list[tuple[float, complex]] = []
+        self.marginal: list[float] = []
+        self.brackets: list[tuple[float, float, int, int]] = []
+
+    def eig(self, w: float) -> ComplexArray:
+        if w not in self.cache:
+            self.cache[w] = self.sw.eig(w)
+        return self.cache[w]
+
+    def count(self, w: float) -> int:
+        return int(np.sum(np.abs(self.eig(w)) > 1.0))
+
+    def dist(self, w: float) -> float:
+        mu = self.eig(w)
+        return float(np.min(np.abs(np.abs(mu) - 1.0))) if mu.size else math.inf
+
+    def record(self, w: float, ranks: range | None = None) -> None:
+        """The eigenvalue(s) of modulus rank ``ranks`` (descending) at ``w``: the ones that cross."""
+        mu = self.eig(w)
+        if ranks is None:  # a tangency: the eigenvalue closest to the circle
+            self.found.append((w, complex(mu[int(np.argmin(np.abs(np.abs(mu) - 1.0)))])))
+            return
+        order = np.argsort(-np.abs(mu), kind="stable")
+        for k in ranks:
+            self.found.append((w, complex(mu[order[k]])))
+
+    def bisect(self, lo: float, hi: float, clo: int, chi: int, depth: int = 0, rtol: float = 1e-4,
+               out: list | None = None) -> None:
+        if clo == chi:
+            return
+        if hi / lo - 1.0 < rtol or depth > 60:
+            (self.brackets if out is None else out).append((lo, hi, clo, chi))
+            return
+        mid = math.sqrt(lo * hi)
+        cm = self.count(mid)
+        self.bisect(lo, mid, clo, cm, depth + 1, rtol, out)
+        self.bisect(mid, hi, cm, chi, depth + 1, rtol, out)
+
+    def resolved(self, wa: float, wb: float, ca: int, cb: int) -> bool:
+        """The eigenvalue(s) that cross (ranks min(ca,cb)..max(ca,cb)-1 by modulus) leave the
+        unit circle by more than MARGINAL_MODULUS at one end of the bracket."""
+        ma = np.sort(np.abs(self.eig(wa)))[::-1]
+        mb = np.sort(np.abs(self.eig(wb)))[::-1]
+        ks = range(min(ca, cb), max(ca, cb))
+        return any(max(abs(ma[k] - 1.0), abs(mb[k] - 1.0)) > MARGINAL_MODULUS for k in ks)
+
+    def grid_brackets(self, ws: FloatArray, counts: list[int]) -> None:
+        """Bisect (to 1e-4) every grid interval across which the count changes; mark unresolved ones."""
+        for i in range(len(ws) - 1):
+            if counts[i] == counts[i + 1]:
+                continue
+            if self.resolved(float(ws[i]), float(ws[i + 1]), counts[i], counts[i + 1]):
+                self.bisect(float(ws[i]), float(ws[i + 1]), counts[i], counts[i + 1])
+            else:
+                self.marginal.append(float(math.sqrt(ws[i] * ws[i + 1])))
+
+    def tangencies(self, ws: FloatArray, counts: list[int], dists: list[float]) -> None:
+        """Tangencies / double crossings inside one grid interval (local minima of ``min ||mu| - 1|``)."""
+        for i in range(1, len(ws) - 1):
+            if counts[i - 1] == counts[i] == counts[i + 1] and dists[i] <= dists[i - 1] \
+                    and dists[i] <= dists[i + 1] and dists[i] < 0.05 \
+                    and min(dists[i - 1], dists[i + 1]) > MARGINAL_MODULUS:
+                lo, hi = math.log(ws[i - 1]), math.log(ws[i + 1])
+                res = minimize_scalar(lambda u: self.dist(math.exp(u)), bounds=(lo, hi), method="bounded",
+                                      options={"xatol": 1e-12})
+                wm = math.exp(float(res.x))
+                cm = self.count(wm)
+                if cm != counts[i]:
+                    self.bisect(float(ws[i - 1]), wm, counts[i - 1], cm)
+                    self.bisect(wm, float(ws[i + 1]), cm, counts[i + 1])
+                elif self.dist(wm) < 1e-9:
+                    self.record(wm)
+
+    def refine(self) -> None:
+        """Coarse brackets (1e-4): estimate ``tau = arg(mu) / w``; refine to 1e-8 only those that can
+        be the smallest (the secant polish in delay_margin does the rest)."""
+        est = []
+        for lo, hi, clo, chi in self.brackets:
+            w = math.sqrt(lo * hi)
+            mu = self.eig(w)
+            order = np.argsort(-np.abs(mu), kind="stable")
+            th = [float(np.angle(mu[order[k]])) % (2 * np.pi) for k in range(min(clo, chi), max(clo, chi))]
+            wrap = any(t < 1e-2 or t > 2 * np.pi - 1e-2 for t in th)
+            est.append((min(th) / w if not wrap else 0.0, lo, hi, clo, chi))
+        if not est:
+            return
+        tmin = min(e[0] for e in est if e[0] > 0) if any(e[0] > 0 for e in est) else 0.0
+        for t, lo, hi, clo, chi in est:
+            if t <= 1.02 * tmin:
+                fine: list = []
+                self.bisect(lo, hi, clo, chi, rtol=1e-8, out=fine)
+                for a, b, ca, cb in fine:
+                    self.record(math.sqrt(a * b), range(min(ca, cb), max(ca, cb)))
+            else:
+                self.record(math.sqrt(lo * hi), range(min(clo, chi), max(clo, chi)))
+
+
+def _unit_crossings(sw: _Sweep, ws: FloatArray) -> tuple[list[tuple[float, complex]], list[float]]:
+    """Frequencies where an eigenvalue of the sweep matrix has modulus 1, with that eigenvalue;
+    and the frequencies of unresolved (marginal) brackets."""
+    if sw.r == 0:
+        return [], []
+    cr = _Crossings(sw)
+    counts = [cr.count(float(w)) for w in ws]
+    dists = [cr.dist(float(w)) for w in ws]
+    cr.grid_brackets(ws, counts)
+    cr.tangencies(ws, counts, dists)
+    cr.refine()
+    return cr.found, cr.marginal
+
+
+def _polish_crossing(A0: FloatArray, A1: FloatArray, dist: bool, tau0: float, w0: float) -> tuple[float, float]:
+    """Refine a crossing ``(tau0, w0)`` by a secant iteration on ``Re s(tau) = 0``.
+
+    ``s(tau)`` is the centroid of the roots inside a small circle around
+    ``j w0`` (contour integrals, so a multiple or defective root - e.g. the
+    directed chain (2.59), where ``L + G`` is a Jordan block - is as accurate
+    as a simple one).  Returns the input when the iteration does not settle.
+    """
+    if w0 <= 0 or not math.isfinite(tau0) or tau0 <= 0:
+        return tau0, w0
+    r = 1e-3 * (1.0 + w0)
+
+    def root(t: float, c: complex) -> complex:
+        m, z, _ = _contour_moments(_Char(A0, A1, t, dist), c, r)
+        return z if math.isfinite(m) else complex(math.nan)
+
+    t0, t1 = tau0, tau0 * (1 + 1e-6)
+    z0 = root(t0, 1j * w0)
+    z1 = root(t1, z0) if np.isfinite(z0) else complex(math.nan)
+    for _ in range(12):
+        if not (np.isfinite(z0) and np.isfinite(z1)) or z1.real == z0.real:
+            break
+        t2 = t1 - z1.real * (t1 - t0) / (z1.real - z0.real)
+        if not (0 < t2 and abs(t2 - tau0) <= 1e-2 * tau0):
+            break
+        z2 = root(t2, z1)
+        t0, z0, t1, z1 = t1, z1, t2, z2
+        if np.isfinite(z1) and abs(t1 - t0) <= 1e-13 * t1:
+            break
+    if np.isfinite(z1) and abs(z1.real) <= 1e-9 * (1.0 + abs(z1)) and abs(t1 - tau0) <= 1e-2 * tau0:
+        return float(t1), float(abs(z1.imag))
+    return tau0, w0
+
+
+def _alpha(A0: FloatArray, A1: FloatArray, tau: float, distributed: bool) -> float:
+    r = characteristic_roots(A0, A1, tau, distributed, count=2)
+    return float(np.max(r.roots.real))
+
+
+def delay_margin(
+    A0: ArrayLike,
+    A1: ArrayLike,
+    distributed: bool = False,
+    *,
+    n_grid: int = 400,
+    omega_min: float | None = None,
+    omega_max: float | None = None,
+    verify: bool = True,
+) -> DelayMarginResult:
+    """Smallest delay ``tau >= 0`` at which a characteristic root reaches the imaginary axis.
+
+    Retarded (``x' = A0 x + A1 x(t - tau)``): ``s = j w`` is a root for some
+    delay iff an eigenvalue ``mu`` of ``(j w I - A0)^-1 A1`` has ``|mu| = 1``;
+    then ``tau = (arg mu mod 2 pi) / w`` (plus ``2 pi k / w``).  Distributed
+    (``x' = A0 x + A1 int_{-tau}^0 x(t+s) ds``): the same with
+    ``mu`` = eigenvalues of ``(w^2 I + j w A0 + A1)^-1 A1`` (the delay enters
+    only through ``z = e^{-j w tau}``, linearly), plus real roots through
+    ``s = 0`` at the ``tau > 0`` with ``det(A0 + tau A1) = 0``.
+
+    The frequencies with ``|mu| = 1`` are bracketed on a log grid over
+    ``[omega_min, omega_max]`` (``omega_max`` is a bound beyond which
+    ``|mu| < 1``) by changes in the number of eigenvalues outside the unit
+    circle, then bisected to 1e-4, and those whose delay can be the smallest to
+    1e-8 (a bracket across which the crossing
+    eigenvalue's modulus stays within ``MARGINAL_MODULUS`` = 1e-6 of 1 is not
+    resolved above rounding and is only mentioned in ``message``: this is
+    the boundary case ``beta = 1`` with a defective ``J`` whose eigenvalues
+    are real); tangencies are searched at local minima of
+    ``min ||mu| - 1|``.  The smallest crossings (within 2 %) are polished by a secant
+    iteration on the real part of the root near ``j w`` (contour-integral
+    centroid, robust for multiple roots).  The smallest candidate is checked with
+    :func:`rightmost_roots` at ``tau (1 -+ 2e-3)``; if the system is not
+    stable just below it, the margin is recomputed by scanning the rightmost
+    root on ``[0, tau]`` and bisecting (``method = 'scan'``).
+
+    Returns
+    -------
+    DelayMarginResult
+        ``tau = inf`` if no crossing exists (delay-independent); ``tau = 0``
+        with ``stable_at_zero = False`` if the system is unstable at ``tau = 0``.
+    """
+    A0m, A1m = _pair(A0, A1)
+    dist = bool(distributed)
+    a_zero = spectral_abscissa(A0m if dist else A0m + A1m)
+    if a_zero >= 0:
+        return DelayMarginResult(
+            0.0, math.nan, False, False, (), None, None, "unstable-at-zero", dist,
+            f"unstable at tau = 0 (rightmost eigenvalue real part {a_zero:.6g} >= 0 of "
+            f"{'A0' if dist else 'A0 + A1'}); delay margin reported as 0",
+        )
+    blocks = _blocks(A0m, A1m)
+    sweeps = [_Sweep(b.A0, b.A1, dist) for b in blocks]
+    lo, hi = _omega_range(sweeps, omega_min, omega_max)
+    ws = _grid(lo, hi, n_grid)
+    cands, note = _crossing_candidates(A0m, A1m, dist, sweeps, ws)
+    if not cands:
+        return DelayMarginResult(
+            math.inf, math.nan, True, True, (), None, None, "frequency-sweep", dist,
+            f"no imaginary-axis crossing for w in [{lo:.3g}, {hi:.3g}] rad/s: stable for every tau >= 0" + note,
+        )
+    tau_s, w_s = cands[0]
+    method = "frequency-sweep"
+    vb = va = None
+    if verify:
+        vb = _alpha(A0m, A1m, tau_s * (1 - 2e-3), dist) < 0
+        if not vb:
+            tau_s, w_s, method = _scan_margin(A0m, A1m, dist, tau_s, w_s, method)
+            vb = _alpha(A0m, A1m, tau_s * (1 - 2e-3), dist) < 0
+        va = _alpha(A0m, A1m, tau_s * (1 + 2e-3), dist) > 0
+    msg = (f"first crossing at tau = {tau_s:.6g} s, w = {w_s:.6g} rad/s"
+           + ("" if va is None or va else " (the root touches the axis and returns: no change of stability there)")
+           + note)
+    return DelayMarginResult(
+        float(tau_s), float(w_s), True, False, tuple(cands), vb, va, method, dist, msg,
+    )
+
+
+def _crossing_candidates(
+    A0m: FloatArray, A1m: FloatArray, dist: bool, sweeps: list[_Sweep], ws: FloatArray
+) -> tuple[list[tuple[float, float]], str]:
+    """Every crossing ``(tau, omega)`` found by the sweeps (and, distributed, through ``s = 0``),
+    sorted, the smallest ones polished; and the note on unresolved (marginal) brackets."""
+    cands: list[tuple[float, float]] = []
+    marginal: list[float] = []
+    for sw in sweeps:
+        found, marg = _unit_crossings(sw, ws)
+        marginal.extend(marg)
+        for w, mu in found:
+            th = float(np.angle(mu)) % (2 * np.pi)
+            cands.append((th / w, w))
+    note = ""
+    if marginal:
+        note = (f"; {len(marginal)} unresolved near-unit-modulus bracket(s) at w <= {max(marginal):.3g} rad/s "
+                f"(|mu| within {MARGINAL_MODULUS:g} of 1, rounding level: a boundary case) were not counted")
+    if dist:
+        # real roots through s = 0: det(A0 + tau A1) = 0, tau > 0
+        with np.errstate(all="ignore"):
+            gev = sla.eigvals(A0m, -A1m)
+        for t in gev:
+            if np.isfinite(t) and abs(t.imag) <= 1e-9 * (1 + abs(t)) and t.real > 0:
+                cands.append((float(t.real), 0.0))
+    cands = sorted(set(cands))
+    if cands:
+        # polish the candidates that can be the smallest (the rest are only estimates, to ~1e-4)
+        near = [c for c in cands if c[0] <= 1.02 * cands[0][0]][:8]
+        cands = sorted([_polish_crossing(A0m, A1m, dist, t, w) for t, w in near] + cands[len(near):])
+    return cands, note
+
+
+def _scan_margin(
+    A0m: FloatArray, A1m: FloatArray, dist: bool, tau_s: float, w_s: float, method: str
+) -> tuple[float, float, str]:
+    """A crossing was missed: scan the rightmost root on ``[0, tau_s]`` and bisect.
+
+    Returns ``(tau, omega, 'scan')``, or the inputs when the scan finds no unstable delay.
+    """
+    ts = np.linspace(0.0, tau_s, 41)[1:]
+    prev = 0.0
+    for t in ts:
+        if _alpha(A0m, A1m, float(t), dist) >= 0:
+            a, b = prev, float(t)
+            for _ in range(40):
+                m = 0.5 * (a + b)
+                if _alpha(A0m, A1m, m, dist) >= 0:
+                    b = m
+                else:
+                    a = m
+            tau_s, w_s, method = b, math.nan, "scan"
+            r = characteristic_roots(A0m, A1m, b, dist, count=2).roots
+            w_s = float(abs(r[0].imag))
+            break
+        prev = float(t)
+    return tau_s, w_s, method
