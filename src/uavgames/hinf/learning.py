@@ -2,16 +2,17 @@ r"""Model-free off-policy IRL: Algorithms 3 and 4 (seed eqs. 4.38-4.55).
 
 The code is split so that the learners cannot read the model:
 
-* :func:`collect_data` is the laboratory: it simulates the *true* plant
-  (fixed-step RK4) under a behaviour policy ``u = -F_b x + e_u(t)`` and a
-  probing disturbance ``d = e_d(t)`` and returns a :class:`StateData` or an
+* :func:`~uavgames.hinf.data.collect_data` (:mod:`uavgames.hinf.data`, re-exported
+  here) is the laboratory: it simulates the *true* plant under a behaviour
+  policy and probing signals and returns a :class:`StateData` or an
   :class:`OutputData` object -- sampled signals only.
 * :func:`alg3` (state data) and :func:`alg4` (output data) receive that data
   object and the design choices (``Q`` or ``k``, ``R``, ``gamma``, the initial
   gain, ``C``); never ``A``, ``B`` or ``D``.
 
-Both learners solve, once per iteration, the least-squares problem
-(4.48)-(4.55) built from the same data (off-policy):
+Both learners run :func:`~uavgames.linalg.policy_iteration` and solve, once
+per iteration, the least-squares problem (4.48)-(4.55) built from the same
+data (off-policy):
 
 .. math::
 
@@ -36,21 +37,31 @@ from types import MappingProxyType
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from uavgames.errors import (
-    ConvergenceError,
-    NotPersistentlyExcitingError,
-    NotStabilizingError,
-    RiccatiError,
-    ShapeError,
+from uavgames.core.arrays import readonly
+from uavgames.errors import NotPersistentlyExcitingError, NotStabilizingError, RiccatiError, ShapeError
+from uavgames.hinf.data import OutputData, ProbingNoise, StateData, collect_data
+from uavgames.hinf.result import IterationRecord
+from uavgames.linalg import (
+    PolicyIteration,
+    as_matrix,
+    as_positive_scalar,
+    policy_iteration,
+    quad_basis,
+    require_pd,
+    require_psd,
+    right_inverse,
+    tri_size,
+    unsvec,
+    unvec,
 )
-from uavgames.hinf.result import IterationRecord, frozen
-from uavgames.linalg import as_matrix, as_positive_scalar, quad_basis, require_pd, require_psd, tri_size, unsvec, unvec
 
 __all__ = [
+    # the laboratory, from uavgames.hinf.data
     "ProbingNoise",
     "StateData",
     "OutputData",
     "collect_data",
+    # the learners
     "LearningResult",
     "alg3",
     "alg4",
@@ -65,215 +76,6 @@ FloatArray = NDArray[np.float64]
 def min_data_groups(n: int, m: int, p: int) -> int:
     """Number of unknowns of (4.55): ``n(n+1)/2 + n p + n m`` (Remark 15)."""
     return tri_size(n) + n * p + n * m
-
-
-# --------------------------------------------------------------------------- data
-
-
-@dataclass(frozen=True, eq=False)
-class ProbingNoise:
-    """Sum-of-sines probing signals ``e_u(t)`` (added to u) and ``e_d(t)`` (the disturbance).
-
-    Each channel ``i`` is ``sum_j a_ij sin(w_ij t + phi_ij)``; arrays have shape
-    ``(channels, n_sines)``.  Smooth signals keep the fixed-step integration and
-    the learner's quadrature accurate.
-    """
-
-    amp_u: FloatArray
-    freq_u: FloatArray
-    phase_u: FloatArray
-    amp_d: FloatArray
-    freq_d: FloatArray
-    phase_d: FloatArray
-
-    @classmethod
-    def multisine(cls, m: int, p: int, rng: np.random.Generator, *, amplitude: float = 1.0,
-                  disturbance_amplitude: float = 1.0, n_sines: int = 8, w_min: float = 0.1,
-                  w_max: float = 30.0) -> "ProbingNoise":
-        """Random multisine with log-uniform frequencies in ``[w_min, w_max]`` rad/s."""
-        if not isinstance(rng, np.random.Generator):
-            raise TypeError("rng must be a numpy.random.Generator (np.random.default_rng(seed)).")
-        if n_sines < 1 or not (0 < w_min < w_max):
-            raise ShapeError(f"multisine needs n_sines >= 1 and 0 < w_min < w_max (got {n_sines}, {w_min}, {w_max}).")
-
-        def draw(ch: int, amp: float):
-            a = amp * rng.uniform(0.5, 1.0, (ch, n_sines)) / np.sqrt(n_sines)
-            w = np.exp(rng.uniform(np.log(w_min), np.log(w_max), (ch, n_sines)))
-            ph = rng.uniform(0.0, 2 * np.pi, (ch, n_sines))
-            return frozen(a), frozen(w), frozen(ph)
-
-        au, wu, pu = draw(m, float(amplitude))
-        ad, wd, pd = draw(p, float(disturbance_amplitude))
-        return cls(au, wu, pu, ad, wd, pd)
-
-    def __call__(self, t: ArrayLike) -> tuple[FloatArray, FloatArray]:
-        """``(e_u, e_d)`` at times ``t`` (shape (N,)): arrays (N, m) and (N, p)."""
-        t = np.asarray(t, float)[..., None, None]
-        eu = np.sum(self.amp_u * np.sin(self.freq_u * t + self.phase_u), axis=-1)
-        ed = np.sum(self.amp_d * np.sin(self.freq_d * t + self.phase_d), axis=-1)
-        return eu, ed
-
-
-class _Groups:
-    """Shared views of a sampled data set made of ``n_groups`` intervals of ``steps`` samples."""
-
-    @property
-    def T(self) -> float:
-        return self.steps * self.dt
-
-    @property
-    def n_groups(self) -> int:
-        return int(self.starts.size)
-
-
-@dataclass(frozen=True, eq=False)
-class StateData(_Groups):
-    """Sampled state data for Algorithm 3 (no model inside).
-
-    Attributes
-    ----------
-    dt : float
-        Sampling period; ``T = steps * dt`` is the IRL interval.
-    steps : int
-        Samples per interval (even: Simpson's rule).
-    starts : ndarray of int, shape (s1,)
-        Sample index of the start of each data group ``[t, t + T]``.
-    x, u, d : ndarray
-        ``(N, n)``, ``(N, m)``, ``(N, p)`` samples at ``t_i = i dt``.
-    """
-
-    dt: float
-    steps: int
-    starts: NDArray[np.int64]
-    x: FloatArray
-    u: FloatArray
-    d: FloatArray
-
-    @property
-    def t(self) -> FloatArray:
-        return self.dt * np.arange(self.x.shape[0])
-
-
-@dataclass(frozen=True, eq=False)
-class OutputData(_Groups):
-    """Sampled output data for Algorithm 4: ``y``, ``u``, ``d`` only (no state)."""
-
-    dt: float
-    steps: int
-    starts: NDArray[np.int64]
-    y: FloatArray
-    u: FloatArray
-    d: FloatArray
-
-    @property
-    def t(self) -> FloatArray:
-        return self.dt * np.arange(self.y.shape[0])
-
-
-def _rk4_affine(Ac: FloatArray, h: float):
-    """Matrices of one classical RK4 step of ``x' = Ac x + g(t)`` (exactly the four-stage formula)."""
-    n = Ac.shape[0]
-    I = np.eye(n)
-    Z = np.zeros((n, n))
-
-    def step(x, g0, gh, g1):  # columns are independent right-hand sides
-        k1 = Ac @ x + g0
-        k2 = Ac @ (x + 0.5 * h * k1) + gh
-        k3 = Ac @ (x + 0.5 * h * k2) + gh
-        k4 = Ac @ (x + h * k3) + g1
-        return x + (h / 6.0) * (k1 + 2 * k2 + 2 * k3 + k4)
-
-    return step(I, Z, Z, Z), step(Z, I, Z, Z), step(Z, Z, I, Z), step(Z, Z, Z, I)
-
-
-def collect_data(
-    plant,
-    policy: ArrayLike,
-    noise: ProbingNoise | None,
-    T: float,
-    n_groups: int,
-    rng: np.random.Generator,
-    *,
-    steps: int = 100,
-    measure: str = "state",
-    x0: ArrayLike | None = None,
-    guard: int = 8,
-) -> StateData | OutputData:
-    """Simulate the true plant under ``u = -policy x + e_u(t)``, ``d = e_d(t)`` and sample it.
-
-    Parameters
-    ----------
-    plant : HinfPlant
-        The true plant (only this function reads A, B, C, D).
-    policy : array_like, shape (m, n)
-        Behaviour gain (the seed uses F0; for output data it should be ``K0 C``).
-    noise : ProbingNoise or None
-        Probing signals; None draws :meth:`ProbingNoise.multisine` from ``rng``.
-    T : float
-        Interval of one data group.
-    n_groups : int
-        Number of data groups ``s1``.
-    rng : numpy.random.Generator
-        Source of x0 (standard normal) and of the default noise.
-    steps : int, default 100
-        RK4 steps (= samples) per interval; must be even.
-    measure : {"state", "output"}
-        Return :class:`StateData` (x, u, d) or :class:`OutputData` (y, u, d).
-    x0 : array_like, optional
-        Initial state; standard normal from ``rng`` by default.
-    guard : int, default 8
-        Extra samples before the first and after the last group (room for the
-        finite-difference stencils of Algorithm 4).
-
-    Raises
-    ------
-    NotStabilizingError
-        The simulated data diverge (the behaviour policy does not stabilize the plant).
-    """
-    if not isinstance(rng, np.random.Generator):
-        raise TypeError("rng must be a numpy.random.Generator (np.random.default_rng(seed)).")
-    n, m = plant.n, plant.m
-    Fb = as_matrix("policy", policy, (m, n))
-    T = as_positive_scalar("T", T)
-    steps = int(steps)
-    if steps < 2 or steps % 2:
-        raise ShapeError(f"steps must be an even integer >= 2 (Simpson's rule), got {steps}.")
-    if int(n_groups) < 1:
-        raise ShapeError(f"n_groups must be >= 1, got {n_groups}.")
-    if measure not in ("state", "output"):
-        raise ShapeError(f"measure must be 'state' or 'output', got {measure!r}.")
-    guard = int(guard)
-    if noise is None:
-        noise = ProbingNoise.multisine(m, plant.p, rng)
-    x = rng.standard_normal(n) if x0 is None else np.array(as_matrix("x0", np.reshape(x0, (-1, 1)), (n, 1))[:, 0])
-    dt = T / steps
-    N = int(n_groups) * steps + 2 * guard + 1
-    th = 0.5 * dt * np.arange(2 * N - 1)  # sample and half-step times
-    eu, ed = noise(th)
-    g = eu @ plant.B.T + ed @ plant.D.T
-    Ac = plant.A - plant.B @ Fb
-    # Classical RK4 for x' = Ac x + g(t) is affine: x+ = M x + N0 g(t) + Nh g(t + h/2) + N1 g(t + h).
-    M, N0, Nh, N1 = _rk4_affine(Ac, dt)
-    W = g[0:-2:2] @ N0.T + g[1:-1:2] @ Nh.T + g[2::2] @ N1.T
-    X = np.empty((N, n))
-    X[0] = x
-    Mt = M.T
-    for i in range(N - 1):
-        x = x @ Mt + W[i]
-        X[i + 1] = x
-    big = float(np.max(np.abs(X))) if np.all(np.isfinite(X)) else np.inf
-    if not big < 1e8 * max(1.0, float(np.max(np.abs(X[0])))):
-        raise NotStabilizingError(
-            f"collect_data: the simulated state diverged (max |x| = {big:.3g}); the behaviour policy does not "
-            "stabilize the plant. Pass a stabilizing initial gain F0 (the learners need one, seed Algorithms 3-4)."
-        )
-    U = -X @ Fb.T + eu[::2]
-    Dd = ed[::2]
-    starts = guard + steps * np.arange(int(n_groups))
-    starts.setflags(write=False)
-    if measure == "state":
-        return StateData(dt=dt, steps=steps, starts=starts, x=frozen(X), u=frozen(U), d=frozen(Dd))
-    return OutputData(dt=dt, steps=steps, starts=starts, y=frozen(X @ plant.C.T), u=frozen(U), d=frozen(Dd))
 
 
 # --------------------------------------------------------------------------- least squares core
@@ -306,9 +108,23 @@ def _regressors(Z: FloatArray, U: FloatArray, Dd: FloatArray, starts, steps: int
     return _Regressors(dzq=zq[1] - zq[0], Izz=integ(zw, zw), Izu=integ(zw, U[idx]), Izd=integ(zw, Dd[idx]))
 
 
-def _policy_iteration(reg: _Regressors, Qz, R, gamma, F0, X0z, *, who: str, tol: float, max_iter: int,
-                      rcond: float, max_residual: float):
-    """Iterate (4.44)/(4.47) by least squares on fixed data; return P, F, G, raw history, converged."""
+@dataclass(frozen=True)
+class _Fit:
+    """What one least-squares policy evaluation (4.53) finds besides ``P_k``."""
+
+    F: FloatArray  # F_(k+1)
+    G: FloatArray  # G_(k+1)
+    ls_residual: float
+    ls_condition: float
+
+
+def _policy_iteration(reg: _Regressors, Qz, R, gamma, F0, *, who: str, tol: float, max_iter: int,
+                      rcond: float, max_residual: float) -> tuple[PolicyIteration, int]:
+    """Iterate (4.44)/(4.47) by least squares on fixed data; return the run and the number of unknowns.
+
+    The gains of iteration k are ``(F_k, G_k)`` (``G_0 = 0``); each step's ``gains`` are
+    ``(F_(k+1), G_(k+1))`` and its ``info`` is a :class:`_Fit`.
+    """
     s1 = reg.dzq.shape[0]
     r = F0.shape[1]
     m = F0.shape[0]
@@ -321,12 +137,10 @@ def _policy_iteration(reg: _Regressors, Qz, R, gamma, F0, X0z, *, who: str, tol:
             f"m = {m}, Remark 15); collect at least {n_unknowns} groups (about twice that is a safe choice)."
         )
     IR = np.kron(np.eye(r), R)
-    F = F0
-    G = np.zeros((p, r))
-    hist = []
-    converged = False
-    P = None
-    for k in range(int(max_iter)):
+    cond0: list[float] = []  # condition number of iteration 0 (for the divergence message)
+
+    def evaluate(k, gains):
+        F, G = gains
         Izv = reg.Izu + reg.Izz @ np.kron(np.eye(r), F).T  # int z kron (u + F_k z)
         Phi = np.hstack([reg.dzq, -2.0 * gamma**2 * reg.Izd, -2.0 * Izv @ IR])
         Qbar = -F.T @ R @ F - Qz - gamma**2 * (G.T @ G)
@@ -346,7 +160,7 @@ def _policy_iteration(reg: _Regressors, Qz, R, gamma, F0, X0z, *, who: str, tol:
             if k > 0:
                 raise RiccatiError(
                     f"{who}: iteration {k}: the same data were exciting at iteration 0 (condition number "
-                    f"{hist[0]['ls_condition']:.3g}) but the iterate F_k (||F_k||_F = {np.linalg.norm(F):.3g}, "
+                    f"{cond0[0]:.3g}) but the iterate F_k (||F_k||_F = {np.linalg.norm(F):.3g}, "
                     f"||F_0||_F = {np.linalg.norm(F0):.3g}) makes Phi singular (condition {cond:.3g}): the iteration "
                     f"diverges. gamma = {gamma:.6g} is probably at or below the critical level gamma*; increase gamma."
                 )
@@ -356,6 +170,8 @@ def _policy_iteration(reg: _Regressors, Qz, R, gamma, F0, X0z, *, who: str, tol:
                 "not persistently exciting. Use more data groups, richer probing noise (more sines, wider band) "
                 "or a longer interval T."
             )
+        if k == 0:
+            cond0.append(cond)
         theta_s, *_ = np.linalg.lstsq(Phis, Psi, rcond=None)
         theta = theta_s / scale
         resid = float(np.linalg.norm(Phi @ theta - Psi) / max(np.linalg.norm(Psi), np.finfo(float).tiny))
@@ -367,8 +183,6 @@ def _policy_iteration(reg: _Regressors, Qz, R, gamma, F0, X0z, *, who: str, tol:
                 "terms (use fewer derivative blocks, n_blocks)."
             )
         P = unsvec(theta[:nP])
-        G_new = unvec(theta[nP:nP + r * p], (p, r))
-        F_new = unvec(theta[nP + r * p:], (m, r))
         w = np.linalg.eigvalsh(P)
         if w[0] < -1e-8 * max(1.0, float(np.max(np.abs(w)))):
             if k == 0:
@@ -381,21 +195,16 @@ def _policy_iteration(reg: _Regressors, Qz, R, gamma, F0, X0z, *, who: str, tol:
                 f"{who}: iteration {k}: the learned P_k is not positive semidefinite (smallest eigenvalue "
                 f"{w[0]:.3g}); gamma = {gamma:.6g} is probably at or below the critical level gamma*. Increase gamma."
             )
-        step = float(np.linalg.norm(F_new - F))
-        pstep = float("inf") if not hist else float(np.linalg.norm(P - hist[-1]["P"]))
-        hist.append(dict(k=k, F=F_new, G=G_new, P=P, cost=float(np.trace(P @ X0z)), step=step,
-                         ls_residual=resid, ls_condition=cond))
-        F, G = F_new, G_new
-        # stop on F and P (the seed's F-only test stops at k = 0 when F0 is already optimal for G = 0)
-        if step <= tol * max(1.0, float(np.linalg.norm(F_new))) and pstep <= tol * max(1.0, float(np.linalg.norm(P))):
-            converged = True
-            break
-    if not converged:
-        raise ConvergenceError(
-            f"{who}: not converged after {max_iter} iterations (last ||F_(k+1) - F_k||_F = {hist[-1]['step']:.3g}); "
-            "increase max_iter or gamma, or collect more (and richer) data."
-        )
-    return P, F, G, hist, n_unknowns
+        return P, _Fit(F=unvec(theta[nP + r * p:], (m, r)), G=unvec(theta[nP:nP + r * p], (p, r)),
+                       ls_residual=resid, ls_condition=cond)
+
+    # stop on F and P (the seed's F-only test stops at k = 0 when F0 is already optimal for G = 0)
+    run = policy_iteration(
+        evaluate, lambda k, P, fit, gains: (fit.F, fit.G), (F0, np.zeros((p, r))), tol=tol, max_iter=max_iter,
+        who=who, gain_of=lambda g: g[0], step_label="||F_(k+1) - F_k||_F",
+        advice="increase max_iter or gamma, or collect more (and richer) data.",
+    )
+    return run, n_unknowns
 
 
 @dataclass(frozen=True, eq=False)
@@ -443,13 +252,15 @@ class LearningResult:
     basis: FloatArray | None = None
 
 
-def _records(hist, to_K, to_N, X0):
+def _records(run: PolicyIteration, X0z, coords) -> tuple[IterationRecord, ...]:
+    """One record per iteration: ``coords(F, G) -> (F, K, N)`` of the record, cost ``tr(P_k X0z)``."""
     out = []
-    for h in hist:
-        out.append(IterationRecord(k=h["k"], F=frozen(h["F"]), K=frozen(to_K(h["F"])), N=frozen(to_N(h["G"])),
-                                   cost=h["cost"], step=h["step"],
-                                   extra=MappingProxyType({"ls_residual": h["ls_residual"],
-                                                           "ls_condition": h["ls_condition"]})))
+    for s in run.steps:
+        F, K, N = coords(*s.gains)
+        out.append(IterationRecord(k=s.k, F=readonly(F), K=readonly(K), N=readonly(N),
+                                   cost=float(np.trace(s.P @ X0z)), step=s.gain_step,
+                                   extra=MappingProxyType({"ls_residual": s.info.ls_residual,
+                                                           "ls_condition": s.info.ls_condition})))
     return tuple(out)
 
 
@@ -509,17 +320,18 @@ def alg3(
     gamma = as_positive_scalar("gamma", gamma)
     F0 = as_matrix("F0", F0, (m, n))
     C = as_matrix("C", C, (None, n))
-    from uavgames.linalg import right_inverse
-
     Cp = right_inverse(C)
     X0 = np.eye(n) if X0 is None else as_matrix("X0", X0, (n, n))
     reg = _regressors(np.asarray(data.x), np.asarray(data.u), np.asarray(data.d), data.starts, data.steps, data.dt)
-    P, F, G, hist, nu = _policy_iteration(reg, Q, R, gamma, F0, X0, who="alg3", tol=tol, max_iter=max_iter,
-                                          rcond=rcond, max_residual=max_residual)
-    recs = _records(hist, lambda F_: F_ @ Cp, lambda G_: G_ @ Cp, X0)
-    return LearningResult(method="alg3", F=frozen(F), G=frozen(G), P=frozen(P), K=frozen(F @ Cp), N=frozen(G @ Cp),
-                          iterations=len(hist), converged=True, history=recs, n_groups=data.n_groups, n_unknowns=nu,
-                          ls_residual=hist[-1]["ls_residual"], ls_condition=hist[-1]["ls_condition"])
+    run, nu = _policy_iteration(reg, Q, R, gamma, F0, who="alg3", tol=tol, max_iter=max_iter, rcond=rcond,
+                                max_residual=max_residual)
+    recs = _records(run, X0, lambda F_, G_: (F_, F_ @ Cp, G_ @ Cp))
+    F, G = run.gains
+    last = run.steps[-1].info
+    return LearningResult(method="alg3", F=readonly(F), G=readonly(G), P=readonly(run.P), K=readonly(F @ Cp),
+                          N=readonly(G @ Cp), iterations=run.iterations, converged=True, history=recs,
+                          n_groups=data.n_groups, n_unknowns=nu, ls_residual=last.ls_residual,
+                          ls_condition=last.ls_condition)
 
 
 # --------------------------------------------------------------------------- Algorithm 4
@@ -689,14 +501,13 @@ def alg4(
     y0 = Y[starts[0]]
     z0 = U.T @ y0
     reg = _regressors(Z, np.asarray(data.u), np.asarray(data.d), starts, data.steps, data.dt)
-    Pz, Fz, Gz, hist, nunk = _policy_iteration(reg, U.T @ Qhat @ U, R, gamma, Ft0 @ U, np.outer(z0, z0),
-                                               who="alg4", tol=tol, max_iter=max_iter, rcond=rcond,
-                                               max_residual=max_residual)
-    for hh in hist:  # back to Y coordinates: F~ = F_z U', G~ = G_z U'
-        hh["F"] = hh["F"] @ U.T
-        hh["G"] = hh["G"] @ U.T
-    recs = _records(hist, lambda F_: F_, lambda G_: G_, None)
-    return LearningResult(method="alg4", F=frozen(Fz @ U.T), G=frozen(Gz @ U.T), P=frozen(U @ Pz @ U.T), K=None,
-                          N=None, iterations=len(hist), converged=True, history=recs, n_groups=data.n_groups,
-                          n_unknowns=nunk, ls_residual=hist[-1]["ls_residual"],
-                          ls_condition=hist[-1]["ls_condition"], n_blocks=nu, basis=frozen(U))
+    run, nunk = _policy_iteration(reg, U.T @ Qhat @ U, R, gamma, Ft0 @ U, who="alg4", tol=tol, max_iter=max_iter,
+                                  rcond=rcond, max_residual=max_residual)
+    # back to Y coordinates: F~ = F_z U', G~ = G_z U' (the record's K is F~)
+    recs = _records(run, np.outer(z0, z0), lambda F_, G_: (F_ @ U.T, F_ @ U.T, G_ @ U.T))
+    Fz, Gz = run.gains
+    last = run.steps[-1].info
+    return LearningResult(method="alg4", F=readonly(Fz @ U.T), G=readonly(Gz @ U.T), P=readonly(U @ run.P @ U.T),
+                          K=None, N=None, iterations=run.iterations, converged=True, history=recs,
+                          n_groups=data.n_groups, n_unknowns=nunk, ls_residual=last.ls_residual,
+                          ls_condition=last.ls_condition, n_blocks=nu, basis=readonly(U))
