@@ -1,6 +1,6 @@
 """Rows of `uavgames reproduce` whose verdicts are computed, not copied."""
 
-from uavgames.reproduce import row_lyapunov, row_step_region
+from uavgames.single.rows import row_lyapunov, row_step_region
 
 
 def test_lyapunov_row_holds_under_assumption_1():

@@ -13,14 +13,14 @@ import pytest
 
 from uavgames.errors import ScenarioError
 from uavgames.io.scenario import builtin_names, load_scenario, validate
-from uavgames.pipeline import simulate_scenario
+from uavgames.core.registry import run
 
 
 @pytest.fixture(scope="module", params=["single-circle", "single-figure8"])
 def seed_run(request):
     scn = load_scenario(request.param)
-    res, built = simulate_scenario(scn)
-    return request.param, res, built
+    r = run(scn)
+    return request.param, r, r.built
 
 
 def test_builtins_listed():
@@ -28,8 +28,8 @@ def test_builtins_listed():
 
 
 def test_seed_tracking_bounded_and_shrinking(seed_run):
-    name, res, built = seed_run
-    m = res.metrics
+    name, r, built = seed_run
+    res, m = r.sim, r.metrics
     assert res.exit_reason.value == "finished"
     # bounded: below a third of the 1 m radius at all times
     assert m["max_position_error_m"] < 0.35
@@ -45,8 +45,8 @@ def test_seed_tracking_bounded_and_shrinking(seed_run):
 
 
 def test_figure8_is_harder_than_circle():
-    circle, _ = simulate_scenario(load_scenario("single-circle", ["sim.t_final=27"]))
-    eight, _ = simulate_scenario(load_scenario("single-figure8", ["sim.t_final=27"]))
+    circle = run(load_scenario("single-circle", ["sim.t_final=27"]))
+    eight = run(load_scenario("single-figure8", ["sim.t_final=27"]))
     assert eight.metrics["rms_position_error_m"] > circle.metrics["rms_position_error_m"]
 
 
@@ -95,7 +95,7 @@ def test_rate_mismatch_in_scenario_raises_rate_error():
 
     scn = validate({"name": "x", "sim": {"dt": 0.003, "control_dt": 0.002}})
     with pytest.raises(RateError, match="whole multiple"):
-        simulate_scenario(scn)
+        run(scn)
     assert math.isclose(scn.sim.dt, 0.003)
 
 
@@ -114,7 +114,7 @@ def test_formation_schema_errors():
 
 def test_tiny_seed_form_delay_is_refused():
     from uavgames.errors import DelayError
-    from uavgames.sim.dde import simulate_dde
+    from uavgames.delay import simulate_dde
 
     with pytest.raises(DelayError, match="exceed"):
         simulate_dde([[-1.0]], [[0.5]], 1e-7, [1.0], 60.0)

@@ -11,7 +11,7 @@ from uavgames.graphs import Digraph
 from uavgames.io.scenario import load_scenario
 from uavgames.models.layout import POS, VEL
 from uavgames.models.quadrotor import QuadrotorParams
-from uavgames.pipeline import simulate_scenario
+from uavgames.core.registry import run
 
 P = QuadrotorParams()
 
@@ -50,14 +50,14 @@ def test_law_forces_equal_per_agent_distributed_computation_with_delays(loss):
 @pytest.fixture(scope="module", params=["formation-undirected", "formation-directed", "formation-2uav-circle",
                                         "formation-2uav-figure8", "formation-directed-loss"])
 def no_delay_run(request):
-    res, b = simulate_scenario(load_scenario(request.param))
-    return request.param, res, b
+    r = run(load_scenario(request.param))
+    return request.param, r, r.built
 
 
 def test_no_delay_formations_converge(no_delay_run):
     """Seed graphs without delay (the last one with 100 Hz packets and 10 % loss, section 2.4.1)."""
-    name, res, b = no_delay_run
-    m = res.metrics
+    name, r, b = no_delay_run
+    res, m = r.sim, r.metrics
     assert res.exit_reason.value == "finished", res.message
     n = b.formation.n
     assert len(m["rms_formation_error_m"]) == n and len(m["final_formation_error_m"]) == n
@@ -71,8 +71,8 @@ def test_no_delay_formations_converge(no_delay_run):
 def test_two_second_delay_physical_links():
     """The 2 s link delay of section 2.4.3.3: the physical model stays bounded
     but lags far more than without delay (numbers recorded in the closing note)."""
-    delayed, _ = simulate_scenario(load_scenario("formation-directed-delay", ["seed_form.enabled=false", "sim.t_final=40"]))
-    plain, _ = simulate_scenario(load_scenario("formation-directed-delay", ["seed_form.enabled=false", "sim.t_final=40",
+    delayed = run(load_scenario("formation-directed-delay", ["seed_form.enabled=false", "sim.t_final=40"]))
+    plain = run(load_scenario("formation-directed-delay", ["seed_form.enabled=false", "sim.t_final=40",
                                                                            "links.delay.tau=0"]))
     assert delayed.exit_reason.value == plain.exit_reason.value == "finished"
     assert delayed.metrics["worst_rms_formation_error_m"] > 3 * plain.metrics["worst_rms_formation_error_m"]

@@ -9,7 +9,7 @@ KEYS = {"experiment", "seed", "ours", "check", "verdict"}
 
 @pytest.fixture(scope="module")
 def all_rows():
-    return rows()
+    return [r.to_dict() for r in rows()]
 
 
 def test_rows_cover_the_chapter(all_rows):
@@ -37,5 +37,5 @@ def test_verdicts(all_rows):
 
 
 def test_single_experiment_callable():
-    r = EXPERIMENTS["hinf-alg1"]()
+    r = EXPERIMENTS["hinf-alg1"]().to_dict()
     assert r["verdict"] == "holds" and "iterations" in r["ours"]

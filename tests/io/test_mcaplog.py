@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 
 import numpy as np
@@ -31,8 +32,10 @@ def make_result(k: int = 50, n: int = 2, seed: int = 0) -> SimResult:
         message="reached t_final",
         dt=dt / 10,
         control_dt=dt,
-        metrics={"rms_position_error_m": 0.25, "n_steps": 50},
     )
+
+
+METRICS = {"rms_position_error_m": 0.25, "n_steps": 50}
 
 
 TOPICS = ("pose", "attitude", "command", "error")
@@ -40,7 +43,7 @@ TOPICS = ("pose", "attitude", "command", "error")
 
 def test_topics_counts_and_schemas(tmp_path):
     res = make_result()
-    out = write_mcap(res, tmp_path / "sub" / "run.mcap", scenario="demo")
+    out = write_mcap(res, tmp_path / "sub" / "run.mcap", scenario="demo", metrics=METRICS)
     assert out == tmp_path / "sub" / "run.mcap" and out.is_file()
 
     counts = read_mcap_summary(out)
@@ -64,7 +67,7 @@ def test_topics_counts_and_schemas(tmp_path):
 
 def test_messages_decode_to_state(tmp_path):
     res = make_result()
-    out = write_mcap(res, tmp_path / "run.mcap")
+    out = write_mcap(res, tmp_path / "run.mcap", metrics=METRICS)
     t_ns = np.rint(res.t * 1e9).astype(np.int64)
     seen = {}
     last_time = -1
@@ -116,9 +119,8 @@ def test_agent_names_and_nonfinite(tmp_path):
     res = make_result(k=10)
     res.states[5, 0, 0] = np.nan
     res.torque[6, 1, 2] = np.inf
-    res.metrics = {"cost": float("inf")}
-    res.exit_reason = ExitReason.DIVERGED
-    out = write_mcap(res, tmp_path / "div.mcap", agent_names=["alpha", "beta"])
+    res = dataclasses.replace(res, exit_reason=ExitReason.DIVERGED)
+    out = write_mcap(res, tmp_path / "div.mcap", agent_names=["alpha", "beta"], metrics={"cost": float("inf")})
     counts = read_mcap_summary(out)
     assert set(counts) == {f"/{a}/{s}" for a in ("alpha", "beta") for s in TOPICS} | {"/run/summary"}
     with open(out, "rb") as f:
@@ -137,7 +139,7 @@ def test_invalid_inputs(tmp_path):
         write_mcap(res, tmp_path / "a.mcap", agent_names=["only_one"])
     with pytest.raises(ValueError):
         write_mcap(res, tmp_path / "a.mcap", agent_names=["a/b", "c"])
-    res.thrust = res.thrust[:, :1]
+    res = dataclasses.replace(res, thrust=res.thrust[:, :1])
     with pytest.raises(ValueError):
         write_mcap(res, tmp_path / "a.mcap")
     assert not (tmp_path / "a.mcap").exists()

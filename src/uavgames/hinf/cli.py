@@ -9,24 +9,18 @@ and ``gamma-star PLANT [--json]``.  PLANT is a YAML plant file (see
 
 from __future__ import annotations
 
-import json
 from typing import Optional
 
 import numpy as np
 import typer
 
-from uavgames.errors import UavgamesError
+from uavgames.core.cli import emit_json, error_boundary
+from uavgames.errors import ScenarioError
+from uavgames.hinf.config import METHODS, design as run_design, load_plant
+from uavgames.hinf.gamma_star import critical_levels
 
 app = typer.Typer(add_completion=False, no_args_is_help=True,
                   help="H-infinity static output-feedback design (seed chapter 4).")
-
-
-def _fail(exc: Exception, as_json: bool) -> None:
-    if as_json:
-        print(json.dumps({"error": type(exc).__name__, "message": str(exc)}))
-    else:
-        typer.echo(f"error: {type(exc).__name__}: {exc}", err=True)
-    raise typer.Exit(code=2)
 
 
 def _fmt(M) -> str:
@@ -42,21 +36,14 @@ def design(
     as_json: bool = typer.Option(False, "--json", help="Print one JSON object."),
 ) -> None:
     """Design the gains with one method and print them with their certificate."""
-    from uavgames.hinf.config import METHODS, design as run_design, load_plant
-
-    try:
+    with error_boundary(as_json):
         if method not in METHODS:
-            from uavgames.errors import ScenarioError
-
             raise ScenarioError(f"unknown --method {method!r}; choose one of {', '.join(METHODS)}.")
         pl, learning, algorithm = load_plant(plant, set_, gamma)
         result = run_design(pl, method, learning=learning, algorithm=algorithm)
-    except UavgamesError as exc:
-        _fail(exc, as_json)
-        return
     out = result.as_dict()
     if as_json:
-        print(json.dumps(out))
+        emit_json(out)
         return
     c = out["certificate"]
     typer.echo(f"{pl.name}: method {method}, gamma = {pl.gamma:g}, {out['iterations']} iteration(s), "
@@ -77,18 +64,12 @@ def gamma_star(
     as_json: bool = typer.Option(False, "--json", help="Print one JSON object."),
 ) -> None:
     """Critical attenuation levels: the GARE's and the Kleinman algorithms' sufficient condition."""
-    from uavgames.hinf.config import load_plant
-    from uavgames.hinf.gamma_star import critical_levels
-
-    try:
+    with error_boundary(as_json):
         pl, _, _ = load_plant(plant, set_)
         levels = critical_levels(pl)
-    except UavgamesError as exc:
-        _fail(exc, as_json)
-        return
     out = {"plant": pl.name, "gamma": pl.gamma, **levels.as_dict()}
     if as_json:
-        print(json.dumps(out))
+        emit_json(out)
         return
 
     def s(v):

@@ -1,8 +1,8 @@
 """Rows of ``uavgames reproduce`` for chapter 4 (F-16 example, section 4.4).
 
-Each row is a dict with keys ``experiment``, ``seed`` (what the seed claims),
-``ours`` (what we computed), ``check`` (the independent check) and
-``verdict`` (``holds``, ``fails`` or ``differs``), computed here.
+Each row is a :class:`~uavgames.core.verdict.Row`: ``experiment``, ``seed``
+(what the seed claims), ``ours`` (what we computed), ``check`` (the
+independent check) and a :class:`~uavgames.core.verdict.Verdict` computed here.
 
 Verdict rules (stated once):
 
@@ -18,14 +18,15 @@ Verdict rules (stated once):
 
 from __future__ import annotations
 
+import re
 from functools import lru_cache
 from typing import Callable
 
 import numpy as np
 
+from uavgames.core.verdict import DIFFERS, FAILS, HOLDS, Row
 from uavgames.errors import UavgamesError
 
-HOLDS, FAILS, DIFFERS = "holds", "fails", "differs"
 
 __all__ = ["rows", "EXPERIMENTS"]
 
@@ -42,11 +43,16 @@ def _f16():
     return pl, dn, alg1(pl), alg2(pl), ham
 
 
-def _row(experiment, seed, ours, check, verdict) -> dict:
-    return {"experiment": experiment, "seed": seed, "ours": ours, "check": check, "verdict": verdict}
+def _row(experiment, seed, ours, check, verdict) -> Row:
+    return Row(experiment, seed, ours, check, verdict, equation=_equation(experiment), scenario="hinf-f16")
 
 
-def row_k_nash() -> dict:
+def _equation(experiment: str) -> str:
+    """The seed equations named in an experiment title, e.g. ``(4.58)`` or ``(4.33)-(4.35)``."""
+    return ", ".join(re.findall(r"\(\d\.\d+\)(?:-\(\d\.\d+\))?", experiment)) or "section 4.4"
+
+
+def row_k_nash() -> Row:
     from uavgames.models import f16_lateral as f16
 
     pl, dn, a1, a2, ham = _f16()
@@ -63,7 +69,7 @@ def row_k_nash() -> dict:
                 (HOLDS if diff <= 5e-5 else DIFFERS) if agree <= 1e-8 else FAILS)
 
 
-def row_n_nash() -> dict:
+def row_n_nash() -> Row:
     from uavgames.models import f16_lateral as f16
 
     pl, dn, a1, _, ham = _f16()
@@ -77,7 +83,7 @@ def row_n_nash() -> dict:
                 (HOLDS if diff <= 5e-5 else DIFFERS) if agree <= 1e-8 else FAILS)
 
 
-def _row_model_based(which: str) -> dict:
+def _row_model_based(which: str) -> Row:
     pl, dn, a1, a2, _ = _f16()
     res = a1 if which == "alg1" else a2
     dk = float(np.max(np.abs(res.K - dn.K)))
@@ -92,15 +98,15 @@ def _row_model_based(which: str) -> dict:
                 HOLDS if ok else FAILS)
 
 
-def row_alg1() -> dict:
+def row_alg1() -> Row:
     return _row_model_based("alg1")
 
 
-def row_alg2() -> dict:
+def row_alg2() -> Row:
     return _row_model_based("alg2")
 
 
-def row_alg3() -> dict:
+def row_alg3() -> Row:
     from uavgames.hinf.config import LearningConfig, design
 
     pl, dn, *_ = _f16()
@@ -119,7 +125,7 @@ def row_alg3() -> dict:
                 HOLDS if dk <= 1e-4 else FAILS)
 
 
-def row_alg4() -> dict:
+def row_alg4() -> Row:
     from uavgames.hinf.config import LearningConfig, design
     from uavgames.hinf.learning import alg4, collect_data
     from uavgames.models import f16_lateral as f16
@@ -172,7 +178,7 @@ def _levels_text(lv) -> str:
             f"OPFB L2 gain <= gamma from {lv.opfb_crossing:.4f}")
 
 
-def row_gamma_star() -> dict:
+def row_gamma_star() -> Row:
     from uavgames.models import f16_lateral as f16
 
     lv = _levels()
@@ -182,7 +188,7 @@ def row_gamma_star() -> dict:
                 HOLDS if ("GARE gamma*" in hits or "B R^-1 B' >= gamma^-2 D D'" in hits) else DIFFERS)
 
 
-def row_gamma_star_kleinman() -> dict:
+def row_gamma_star_kleinman() -> Row:
     from uavgames.models import f16_lateral as f16
 
     from uavgames.hinf.designs import alg1, alg2
@@ -206,7 +212,7 @@ def row_gamma_star_kleinman() -> dict:
                 HOLDS if "B R^-1 B' >= 2 gamma^-2 D D'" in hits else DIFFERS)
 
 
-EXPERIMENTS: dict[str, Callable[[], dict]] = {
+EXPERIMENTS: dict[str, Callable[[], Row]] = {
     "hinf-4.58": row_k_nash,
     "hinf-4.59": row_n_nash,
     "hinf-alg1": row_alg1,
@@ -218,6 +224,6 @@ EXPERIMENTS: dict[str, Callable[[], dict]] = {
 }
 
 
-def rows() -> list[dict]:
+def rows() -> list[Row]:
     """All chapter-4 rows, in the order of EXPERIMENTS."""
     return [fn() for fn in EXPERIMENTS.values()]

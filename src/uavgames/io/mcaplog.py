@@ -255,6 +255,7 @@ def write_mcap(
     *,
     scenario: str = "",
     agent_names: list[str] | None = None,
+    metrics: dict | None = None,
 ) -> pathlib.Path:
     """Write a simulation result as an MCAP log (JSON messages).
 
@@ -267,6 +268,8 @@ def write_mcap(
     scenario : str, optional
         Scenario name, stored in the ``/run/summary`` message and in the
         ``uavgames`` metadata record.
+    metrics : mapping, optional
+        The run's metrics, stored in the ``/run/summary`` message.
     agent_names : list of str, optional
         Topic prefix of each agent (``/<name>/pose``...); default
         ``uav0, uav1, ...``.
@@ -292,7 +295,7 @@ def write_mcap(
     """
     k, n = _check(result)
     prefixes = agent_topic_prefixes(n, agent_names)
-    metrics = _metrics(result.metrics or {})
+    metrics = _metrics(dict(metrics or {}))
     exit_reason = getattr(result.exit_reason, "value", str(result.exit_reason))
     path = pathlib.Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)

@@ -173,11 +173,12 @@ def formation_figures(
     prefix: str = "",
     title: str = "",
     names: list[str] | None = None,
+    seed_form=None,
 ) -> list[pathlib.Path]:
     """Formation figures (seed Figs 6-8, 12-15): ``formation_error.png`` -- each
     follower's offset-corrected formation error ``|xi_0 + Delta_i - xi_i|`` and
     the leader's tracking error vs time; and, when the run carries the seed's
-    linear error equation (``result.seed_form``), ``seed_form.png`` -- the norm
+    linear error equation (``seed_form``, a :class:`~uavgames.delay.simulate.DDEResult`), ``seed_form.png`` -- the norm
     of its error state vs time (log scale)."""
     out = pathlib.Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -199,7 +200,7 @@ def formation_figures(
     ax.legend(fontsize="small")
     _title(fig, title, "formation error |xi_0 + Delta_i - xi_i|")
     paths.append(_save(fig, out / f"{prefix}formation_error.png"))
-    dde = getattr(result, "seed_form", None)
+    dde = seed_form
     if dde is not None:
         fig = Figure(figsize=(8.0, 4.0), layout="constrained")
         ax = fig.add_subplot()

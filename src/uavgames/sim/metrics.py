@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from uavgames.sim.result import SimResult
+from uavgames.sim.result import ExitReason, SimResult
 
 
 def _per_agent(err: np.ndarray, valid: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -49,7 +49,7 @@ def tracking_metrics(result: SimResult, *, t_traj_end: float | None = None, weig
     t = result.t
     valid = result.valid  # samples of each agent's own run (frozen agents excluded)
     rms, mx, final = _per_agent(err, valid)
-    finished = result.agent_exit == "finished"
+    finished = result.agent_exit == ExitReason.FINISHED.value
     out = {
         "rms_position_error_m": float(np.max(rms)),
         "max_position_error_m": float(np.max(mx)),

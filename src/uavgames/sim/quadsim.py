@@ -425,7 +425,7 @@ def simulate(
     -------
     SimResult
         Arrays of shape (K, N, ...); ``exit_reason`` tells why it ended.  Metrics
-        are filled in by :func:`uavgames.sim.metrics.tracking_metrics`.
+        are computed from it by :func:`uavgames.sim.metrics.tracking_metrics`.
 
     Notes
     -----

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from enum import Enum
 
 import numpy as np
@@ -19,7 +19,7 @@ class ExitReason(str, Enum):
     STOPPED = "stopped"  #: (per agent) halted because another agent of the same system failed
 
 
-@dataclass
+@dataclass(frozen=True, eq=False)
 class SimResult:
     """Trajectory of a (batched) quadrotor simulation.
 
@@ -49,8 +49,6 @@ class SimResult:
     exit_reason : ExitReason
     message : str
         Human-readable detail of the exit reason (which agent, which time).
-    metrics : dict
-        Scalar summary values (see :func:`uavgames.sim.metrics.tracking_metrics`).
     agent_exit : (N,) array of str
         Each agent's :class:`ExitReason` value.
     agent_t_end : (N,) array
@@ -73,20 +71,15 @@ class SimResult:
     message: str
     dt: float
     control_dt: float
-    metrics: dict = field(default_factory=dict)
     agent_exit: np.ndarray | None = None
     agent_t_end: np.ndarray | None = None
-    #: optional companion run of the seed's linear error equation (2.48)/(2.52)
-    #: (a :class:`uavgames.sim.dde.DDEResult`), attached by formation scenarios
-    seed_form: object | None = None
 
     def __post_init__(self) -> None:
         n = self.states.shape[1]
         if self.agent_exit is None:
-            self.agent_exit = np.full(n, self.exit_reason.value if self.exit_reason is not ExitReason.FINISHED
-                                      else ExitReason.FINISHED.value)
+            object.__setattr__(self, "agent_exit", np.full(n, self.exit_reason.value))
         if self.agent_t_end is None:
-            self.agent_t_end = np.full(n, float(self.t[-1]))
+            object.__setattr__(self, "agent_t_end", np.full(n, float(self.t[-1])))
 
     @property
     def valid(self) -> np.ndarray:

@@ -1,0 +1,119 @@
+"""The scenario-kind registry: ``kind`` -> the package that implements it.
+
+Every kind provides the same parts in a :class:`ScenarioKind` (its module's
+``KIND``): a pydantic ``schema`` with a ``to_domain()`` step, ``run``
+(validated scenario -> frozen :class:`~uavgames.core.result.RunResult`),
+``write`` (result -> MCAP / figures / summary files in a folder), its
+``reproduce`` rows and, for verbs beyond ``run``, a Typer sub-app.
+
+Adding a kind is one package and one line in :data:`KINDS`.
+"""
+
+from __future__ import annotations
+
+import importlib
+from dataclasses import dataclass
+from functools import lru_cache
+from importlib import resources
+from pathlib import Path
+from typing import Any, Callable, Mapping
+
+from uavgames.core.sources import apply_overrides, read_source, validate_model
+from uavgames.core.verdict import Row
+from uavgames.errors import ScenarioError
+
+__all__ = ["ScenarioKind", "KINDS", "get_kind", "all_kinds", "load_scenario", "validate", "builtin_dir",
+           "builtin_names", "run_builtin", "Progress"]
+
+Progress = Callable[[float], None]
+
+#: kind name -> module that defines ``KIND`` (the registry lines; order = order of ``reproduce`` rows)
+KINDS: dict[str, str] = {
+    "single": "uavgames.single.kind",
+    "formation": "uavgames.formation.kind",
+    "hinf": "uavgames.hinf.kind",
+}
+
+#: kind of a scenario file without a ``kind`` key
+DEFAULT_KIND = "single"
+
+
+@dataclass(frozen=True)
+class ScenarioKind:
+    """The parts of one scenario kind.
+
+    Attributes
+    ----------
+    name : str
+        The ``kind:`` value of its scenario files.
+    schema : type
+        Pydantic model of a scenario file.
+    run : callable ``(scenario, progress=None) -> RunResult``
+        Builds the domain objects (``scenario.to_domain()``) and runs them; pure, writes nothing.
+    write : callable ``(result, out_dir) -> list[Path]``
+        Writes the result's files into ``out_dir`` (created); computes nothing.
+    rows : Mapping[str, Callable[[], Row]]
+        The kind's ``uavgames reproduce`` rows, by experiment name (in the order they print).
+    app : typer.Typer or None
+        The kind's sub-app (``uavgames <kind> ...``) for verbs beyond ``run``.
+    help : str
+        One line for ``uavgames --help``.
+    """
+
+    name: str
+    schema: type
+    run: Callable[..., Any]
+    write: Callable[..., list]
+    rows: Mapping[str, Callable[[], Row]]
+    app: Any = None
+    help: str = ""
+
+
+def get_kind(name: str) -> ScenarioKind:
+    """The registered kind ``name`` (imports its package on first use)."""
+    if name not in KINDS:
+        raise ScenarioError(f"unknown scenario kind {name!r}; known kinds: {', '.join(KINDS)}")
+    kind = importlib.import_module(KINDS[name]).KIND
+    if kind.name != name:
+        raise RuntimeError(f"registry line {name!r} points at a package whose KIND is {kind.name!r}")
+    return kind
+
+
+def all_kinds() -> list[ScenarioKind]:
+    return [get_kind(n) for n in KINDS]
+
+
+def builtin_dir() -> Path:
+    """Folder of the built-in scenario files."""
+    return Path(str(resources.files("uavgames") / "scenarios"))
+
+
+def builtin_names() -> list[str]:
+    return sorted(p.stem for p in builtin_dir().glob("*.yaml"))
+
+
+def validate(data: dict, source: str = "<dict>", overrides: list[str] | None = None):
+    """Apply dotted overrides, pick the schema by ``kind`` and validate (the input is not modified)."""
+    data = apply_overrides(data, overrides, source)
+    name = data.get("kind", DEFAULT_KIND)
+    if not isinstance(name, str) or name not in KINDS:
+        raise ScenarioError(f"scenario {source!r}: field 'kind': unknown kind {name!r}; choose one of "
+                            f"{', '.join(KINDS)}")
+    return validate_model(get_kind(name).schema, data, source)
+
+
+def load_scenario(source: str | Path, overrides: list[str] | None = None):
+    """Load and validate a scenario file or built-in name, with ``--set`` overrides."""
+    data, where = read_source(source, builtin_dir(), "scenario", builtin_names)
+    return validate(data, where, overrides)
+
+
+def run(scenario, progress: Progress | None = None):
+    """Run a validated scenario with its kind's ``run``."""
+    return get_kind(scenario.kind).run(scenario, progress=progress)
+
+
+@lru_cache(maxsize=None)
+def run_builtin(name: str):
+    """One run per built-in scenario per process (``reproduce`` rows share runs)."""
+    return run(load_scenario(name))

@@ -1,0 +1,46 @@
+"""``uavgames formation ...``: verbs of kind ``formation`` beyond ``run``.
+
+``analyze SCENARIO [--model seed|physical] [--set key=value ...] [--json]`` (also ``uavgames analyze``).
+"""
+
+from __future__ import annotations
+
+import json
+from typing import Optional
+
+import typer
+from rich.console import Console
+from rich.table import Table
+
+from uavgames.core.cli import emit_json, error_boundary
+from uavgames.core.jsonio import to_jsonable
+from uavgames.core.registry import load_scenario
+from uavgames.formation.analysis import analyze_formation
+
+__all__ = ["app", "analyze"]
+
+app = typer.Typer(add_completion=False, no_args_is_help=True,
+                  help="Formation flight over digraphs with delays (seed chapter 2).")
+
+
+@app.command()
+def analyze(
+    scenario: str = typer.Argument(..., help="Formation scenario file or built-in name."),
+    model: Optional[str] = typer.Option(None, "--model", help="seed (2.48)/(2.52) or physical (per-link); "
+                                        "default: seed if the scenario enables seed_form, else physical."),
+    set_: list[str] = typer.Option([], "--set", help="Override a field: dotted.key=value."),
+    as_json: bool = typer.Option(False, "--json", help="Print one JSON object (unbounded values are null)."),
+) -> None:
+    """Delay-stability certificates of a formation: Theorems 2-4, exact roots, delay margin."""
+    with error_boundary(as_json):
+        out = analyze_formation(load_scenario(scenario, set_), model)
+    if as_json:
+        emit_json(out)
+        return
+    table = Table(title=f"{out['scenario']}: {out['model']}")
+    table.add_column("quantity")
+    table.add_column("value")
+    for k, v in out.items():
+        if k not in ("scenario", "model"):
+            table.add_row(k, json.dumps(to_jsonable(v)) if isinstance(v, (dict, list)) else str(v))
+    Console().print(table)

@@ -1,0 +1,10 @@
+"""Registry entry of kind ``formation``."""
+
+from uavgames.core.registry import ScenarioKind
+from uavgames.formation.cli import app
+from uavgames.formation.rows import ROWS
+from uavgames.formation.run import run, write
+from uavgames.formation.schema import FormationScenario
+
+KIND = ScenarioKind(name="formation", schema=FormationScenario, run=run, write=write, rows=ROWS, app=app,
+                    help="Formation flight over digraphs with delays and packet loss (seed chapter 2).")

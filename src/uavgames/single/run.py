@@ -1,0 +1,53 @@
+"""Kind ``single``: run a validated scenario -> frozen :class:`TrackingRun`; write its files."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+from uavgames.core.registry import Progress
+from uavgames.core.result import RunResult, write_summary
+from uavgames.io.mcaplog import write_mcap
+from uavgames.report.figures import tracking_figures
+from uavgames.sim.metrics import tracking_metrics
+from uavgames.sim.quadsim import simulate
+from uavgames.sim.result import SimResult
+from uavgames.single.build import Built
+
+__all__ = ["TrackingRun", "run", "write", "write_sim_files"]
+
+
+@dataclass(frozen=True, eq=False)
+class TrackingRun(RunResult):
+    """A single-UAV run: the scenario, its built objects, the trajectory and its metrics
+    (:func:`~uavgames.sim.metrics.tracking_metrics`)."""
+
+    sim: SimResult | None = None
+    built: Built | None = None
+    #: agent names used as MCAP topic prefixes and figure labels (None: uav0, uav1, ...)
+    names: tuple[str, ...] | None = None
+
+
+def run(scn, progress: Progress | None = None) -> TrackingRun:
+    """Build and simulate a single-UAV scenario."""
+    b = scn.to_domain()
+    res = simulate(b.params, b.gains, b.pid, b.reference, b.x0, b.config, progress=progress)
+    metrics = tracking_metrics(res, t_traj_end=b.trajectory.t_end, weight=b.params.weight)
+    return TrackingRun(scn, res.exit_reason, res.message, metrics, sim=res, built=b)
+
+
+def write_sim_files(result, out_dir: Path) -> list[Path]:
+    """MCAP log and tracking figures of any run that carries a quadrotor :class:`SimResult`."""
+    scn = result.config
+    names = list(result.names) if result.names is not None else None
+    paths = [write_mcap(result.sim, out_dir / f"{scn.name}.mcap", scenario=scn.name, agent_names=names,
+                        metrics=result.metrics)]
+    paths += tracking_figures(result.sim, out_dir, prefix=f"{scn.name}-", title=scn.title, names=names)
+    return paths
+
+
+def write(result: TrackingRun, out_dir: Path) -> list[Path]:
+    """MCAP log, PNG figures (Figs 9-10 style) and ``<name>-summary.json`` into ``out_dir``."""
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    return write_sim_files(result, out_dir) + [write_summary(result, out_dir)]
