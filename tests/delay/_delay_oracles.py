@@ -1,4 +1,4 @@
-"""Independent oracles for the delay-analysis tests (no code shared with uavgames.analysis).
+"""Independent oracles for the delay-analysis tests (no code shared with uavgames.delay).
 
 * :func:`simulate_retarded` - method of steps for ``x' = A0 x + A1 x(t - tau)``
   with fixed-step RK4 (``h = tau / K``, so the delayed grid points are stored

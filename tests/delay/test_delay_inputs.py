@@ -5,17 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from uavgames.analysis.delay import (
+from uavgames.delay import (
     delay_margin,
-    formation_matrix,
     lmi_corrected,
-    physical_delay_matrices,
     rightmost_roots,
     sup_rho,
-    theorem2,
 )
-from uavgames.control.backstepping import BacksteppingGains
-from uavgames.errors import DelayError, GraphError, NotFiniteError, ShapeError
+from uavgames.errors import DelayError, NotFiniteError, ShapeError
 
 I2 = -np.eye(2)
 
@@ -56,13 +52,3 @@ def test_bad_count_and_beta():
     with pytest.raises(NotFiniteError, match="beta"):
         sup_rho(I2, np.nan)
 
-
-def test_bad_graph_and_gains():
-    with pytest.raises(GraphError, match="not an L \\+ G"):
-        formation_matrix([[1.0, 0.5], [0.0, 1.0]], BacksteppingGains())
-    with pytest.raises(GraphError, match="row 1"):
-        physical_delay_matrices([[1.0, -2.0], [0.0, 1.0]], BacksteppingGains())
-    with pytest.raises(TypeError, match="BacksteppingGains"):
-        theorem2([[1.0]], {"K1": (1, 1, 1)})
-    with pytest.raises(ShapeError):
-        formation_matrix(np.ones((2, 3)), BacksteppingGains())

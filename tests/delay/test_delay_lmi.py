@@ -6,15 +6,15 @@ import numpy as np
 import pytest
 from _delay_oracles import SEED_GRAPHS
 
-from uavgames.analysis.delay import (
+from uavgames.control.backstepping import BacksteppingGains
+from uavgames.delay import (
     delay_margin,
-    formation_matrix,
     lmi_corrected,
     lmi_corrected_tau_max,
     lmi_seed,
     rightmost_roots,
 )
-from uavgames.control.backstepping import BacksteppingGains
+from uavgames.formation.matrices import formation_matrix
 from uavgames.graphs import Digraph
 
 J60 = formation_matrix(Digraph(*SEED_GRAPHS["2.60"]), BacksteppingGains())

@@ -6,8 +6,9 @@ import numpy as np
 import pytest
 from _delay_oracles import SEED_GRAPHS
 
-from uavgames.analysis.delay import delay_margin, formation_matrix, rightmost_roots
 from uavgames.control.backstepping import BacksteppingGains
+from uavgames.delay import delay_margin, rightmost_roots
+from uavgames.formation.matrices import formation_matrix
 from uavgames.graphs import Digraph
 
 GAINS = BacksteppingGains()

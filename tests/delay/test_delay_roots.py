@@ -15,8 +15,9 @@ from _delay_oracles import (
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from uavgames.analysis.delay import characteristic_roots, formation_matrix, rightmost_roots
 from uavgames.control.backstepping import BacksteppingGains
+from uavgames.delay import characteristic_roots, rightmost_roots
+from uavgames.formation.matrices import formation_matrix
 from uavgames.graphs import Digraph
 
 GAINS = BacksteppingGains()

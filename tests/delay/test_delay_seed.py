@@ -6,15 +6,14 @@ import numpy as np
 import pytest
 from _delay_oracles import SEED_GRAPHS, commuting_margin, jc_eigenvalues
 
-from uavgames.analysis.delay import (
+from uavgames.control.backstepping import BacksteppingGains
+from uavgames.delay import (
     beta_max_delay_independent,
     delay_margin,
-    formation_matrix,
-    physical_delay_matrices,
     rightmost_roots,
     sup_rho,
 )
-from uavgames.control.backstepping import BacksteppingGains
+from uavgames.formation.matrices import formation_matrix, physical_delay_matrices
 from uavgames.graphs import Digraph
 
 GAINS = BacksteppingGains()  # K1 = diag(2, 2, 3), K2 = diag(1.5, 1.5, 3) (section 2.4.3)

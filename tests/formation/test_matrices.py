@@ -1,14 +1,28 @@
-"""J^c of (2.46), Theorem 2, and the per-link delay model's matrices."""
+"""J^c of (2.46), Theorem 2, and the per-link delay model's matrices; bad graphs and gains."""
 
 from __future__ import annotations
 
+import sys
+from pathlib import Path
+
 import numpy as np
 import pytest
-from _delay_oracles import SEED_GRAPHS, assert_same_roots
 
-from uavgames.analysis.delay import formation_matrix, physical_delay_matrices, seed_delay_matrices, theorem2
-from uavgames.control.backstepping import BacksteppingGains, error_matrix
-from uavgames.graphs import Digraph
+# the shared oracles live with the delay-toolkit tests (tests/delay/_delay_oracles.py)
+_ORACLES = str(Path(__file__).resolve().parents[1] / "delay")
+if _ORACLES not in sys.path:
+    sys.path.insert(0, _ORACLES)
+from _delay_oracles import SEED_GRAPHS, assert_same_roots  # noqa: E402
+
+from uavgames.control.backstepping import BacksteppingGains, error_matrix  # noqa: E402
+from uavgames.errors import GraphError, ShapeError  # noqa: E402
+from uavgames.formation.matrices import (  # noqa: E402
+    formation_matrix,
+    physical_delay_matrices,
+    seed_delay_matrices,
+    theorem2,
+)
+from uavgames.graphs import Digraph  # noqa: E402
 
 GAINS = BacksteppingGains()
 
@@ -63,3 +77,14 @@ def test_physical_model_is_the_seed_system_at_zero_delay(name):
     np.testing.assert_allclose(B1, A1)
     J, bJ = seed_delay_matrices(d, GAINS, beta=0.5)
     np.testing.assert_allclose(bJ, 0.5 * J)
+
+
+def test_bad_graph_and_gains():
+    with pytest.raises(GraphError, match="not an L \\+ G"):
+        formation_matrix([[1.0, 0.5], [0.0, 1.0]], BacksteppingGains())
+    with pytest.raises(GraphError, match="row 1"):
+        physical_delay_matrices([[1.0, -2.0], [0.0, 1.0]], BacksteppingGains())
+    with pytest.raises(TypeError, match="BacksteppingGains"):
+        theorem2([[1.0]], {"K1": (1, 1, 1)})
+    with pytest.raises(ShapeError):
+        formation_matrix(np.ones((2, 3)), BacksteppingGains())
