@@ -21,14 +21,9 @@ import time
 
 import numpy as np
 
-from uavgames.analysis.delay import (
-    delay_margin,
-    formation_matrix,
-    physical_delay_matrices,
-    rightmost_roots,
-    sup_rho,
-)
 from uavgames.control.backstepping import BacksteppingGains
+from uavgames.delay import delay_margin, rightmost_roots, sup_rho
+from uavgames.formation.matrices import formation_matrix, physical_delay_matrices
 from uavgames.graphs import Digraph
 
 
