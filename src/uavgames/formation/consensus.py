@@ -36,6 +36,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from uavgames.control.backstepping import BacksteppingGains, desired_force
+from uavgames.core.arrays import readonly
 from uavgames.errors import GraphError, ShapeError
 from uavgames.graphs import Digraph
 from uavgames.models.quadrotor import QuadrotorParams
@@ -69,8 +70,7 @@ class Formation:
                              f"stacked as in (2.58); got {np.shape(self.offsets)}")
         if not np.all(np.isfinite(off)):
             raise ShapeError("offsets contain NaN or inf; give finite Delta_i")
-        off.setflags(write=False)
-        object.__setattr__(self, "offsets", off)
+        object.__setattr__(self, "offsets", readonly(off))  # a copy: the caller's array stays writable
         self.graph.require_spanning_tree()
 
     @property

@@ -28,6 +28,7 @@ import networkx as nx
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from uavgames.core.arrays import readonly
 from uavgames.errors import GraphError
 
 __all__ = [
@@ -40,12 +41,6 @@ __all__ = [
 ]
 
 FloatArray = NDArray[np.float64]
-
-
-def _ro(X: NDArray) -> NDArray:
-    X = np.array(X, dtype=np.float64, copy=True)
-    X.setflags(write=False)
-    return X
 
 
 def _fmt_followers(idx: Sequence[int]) -> str:
@@ -129,8 +124,8 @@ class Digraph:
         if np.any(g < 0):
             i = int(np.flatnonzero(g < 0)[0])
             raise GraphError(f"pinning gain g_{i + 1} = {g[i]:g} is negative; pinning gains must be >= 0.")
-        object.__setattr__(self, "adjacency", _ro(A))
-        object.__setattr__(self, "pinning", _ro(g))
+        object.__setattr__(self, "adjacency", readonly(A))
+        object.__setattr__(self, "pinning", readonly(g))
 
     # ------------------------------------------------------------------ basics
     def __eq__(self, other: object) -> bool:

@@ -26,6 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from uavgames.core.arrays import readonly
 from uavgames.errors import LyapunovError
 from uavgames.hinf.plant import HinfPlant
 from uavgames.linalg import as_matrix, is_detectable, is_stabilizable, solve_lyapunov
@@ -42,12 +43,6 @@ __all__ = [
 ]
 
 FloatArray = NDArray[np.float64]
-
-
-def _ro(X) -> NDArray:
-    a = np.array(X, copy=True)
-    a.setflags(write=False)
-    return a
 
 
 def performance_output(Q: ArrayLike, R: ArrayLike, Kx: ArrayLike) -> FloatArray:
@@ -296,8 +291,8 @@ def certify(plant: HinfPlant, Kx: ArrayLike, Nx: ArrayLike, P: ArrayLike, Q: Arr
         stable_worst_case=aw < 0,
         max_real_eig=a0,
         max_real_eig_worst_case=aw,
-        eigenvalues=_ro(e0),
-        eigenvalues_worst_case=_ro(ew),
+        eigenvalues=readonly(e0, dtype=None),
+        eigenvalues_worst_case=readonly(ew, dtype=None),
         l2_gain=gain,
         gamma=g,
         l2_gain_below_gamma=bool(gain < g),

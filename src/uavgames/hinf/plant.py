@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from uavgames.core.arrays import readonly
 from uavgames.errors import RankDeficientError, ShapeError
 from uavgames.linalg import (
     as_matrix,
@@ -32,12 +33,6 @@ from uavgames.linalg import (
 __all__ = ["HinfPlant", "make_plant", "f16_lateral"]
 
 FloatArray = NDArray[np.float64]
-
-
-def _ro(X: ArrayLike) -> FloatArray:
-    a = np.array(X, dtype=np.float64, copy=True)
-    a.setflags(write=False)
-    return a
 
 
 @dataclass(frozen=True, eq=False)
@@ -159,9 +154,9 @@ def make_plant(
     F0_ = None if F0 is None else as_matrix("F0", F0, (m, n))
     L_ = None if L is None else as_matrix("L", L, (m, n))
     X0_ = np.eye(n) if X0 is None else require_psd("X0", as_square("X0", X0, n))
-    return HinfPlant(A=_ro(A_), B=_ro(B_), C=_ro(C_), D=_ro(D_), Q=_ro(Q_), R=_ro(R_), gamma=g,
-                     F0=None if F0_ is None else _ro(F0_), L=None if L_ is None else _ro(L_),
-                     X0=_ro(X0_), Cplus=_ro(Cp), name=str(name))
+    return HinfPlant(A=readonly(A_), B=readonly(B_), C=readonly(C_), D=readonly(D_), Q=readonly(Q_), R=readonly(R_), gamma=g,
+                     F0=None if F0_ is None else readonly(F0_), L=None if L_ is None else readonly(L_),
+                     X0=readonly(X0_), Cplus=readonly(Cp), name=str(name))
 
 
 def f16_lateral(rho: float | None = None, gamma: float | None = None) -> HinfPlant:

@@ -9,6 +9,7 @@ from typing import Any, Mapping
 import numpy as np
 from numpy.typing import NDArray
 
+from uavgames.core.arrays import readonly
 from uavgames.hinf.certificate import Certificate
 
 __all__ = ["IterationRecord", "HinfDesign", "frozen", "jsonable"]
@@ -16,11 +17,9 @@ __all__ = ["IterationRecord", "HinfDesign", "frozen", "jsonable"]
 FloatArray = NDArray[np.float64]
 
 
-def frozen(X) -> NDArray:
-    """Read-only float copy."""
-    a = np.array(X, dtype=np.float64, copy=True)
-    a.setflags(write=False)
-    return a
+#: Read-only float64 copy: :func:`uavgames.core.arrays.readonly` under its old name (hinf/config.py
+#: and hinf/f16_run.py import it from here; new code imports ``readonly``).
+frozen = readonly
 
 
 def jsonable(v: Any) -> Any:

@@ -22,6 +22,8 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from uavgames.core.arrays import readonly
+
 __all__ = [
     "A",
     "B",
@@ -47,12 +49,6 @@ __all__ = [
 ]
 
 
-def _ro(x) -> NDArray[np.float64]:
-    a = np.array(x, dtype=np.float64)
-    a.setflags(write=False)
-    return a
-
-
 #: Radians to degrees as printed in (4.56).
 RAD2DEG = 57.2958
 
@@ -61,7 +57,7 @@ OUTPUT_NAMES = ("r", "p", "beta", "phi")
 INPUT_NAMES = ("u_a", "u_r")
 
 #: (4.56) state matrix.
-A = _ro([
+A = readonly([
     [-0.32, 0.064, 0.036, -0.992, 0.0, 0.001],
     [0.0, 0.0, 1.0, 0.004, 0.0, 0.0],
     [-30.65, 0.0, -3.68, 0.665, -0.733, 0.132],
@@ -70,28 +66,28 @@ A = _ro([
     [0.0, 0.0, 0.0, 0.0, 0.0, -20.2],
 ])
 #: (4.56) input matrix (the seed prints B').
-B = _ro(np.array([[0, 0, 0, 0, 20.2, 0], [0, 0, 0, 0, 0, 20.2]], dtype=float).T)
+B = readonly(np.array([[0, 0, 0, 0, 20.2, 0], [0, 0, 0, 0, 0, 20.2]], dtype=float).T)
 #: (4.56) output matrix: y = [r, p, beta, phi] in degrees.
-C = _ro([
+C = readonly([
     [0, 0, 0, RAD2DEG, 0, 0],
     [0, 0, RAD2DEG, 0, 0, 0],
     [RAD2DEG, 0, 0, 0, 0, 0],
     [0, RAD2DEG, 0, 0, 0, 0],
 ])
 #: (4.57) disturbance matrix (the seed prints D').
-D = _ro(np.array([[0, 0, 0, 0, 3, 0], [0, 0, 0, 0, 0, 2]], dtype=float).T)
+D = readonly(np.array([[0, 0, 0, 0, 3, 0], [0, 0, 0, 0, 0, 2]], dtype=float).T)
 #: State weight of section 4.4.
-Q = _ro(np.diag([50.0, 100.0, 100.0, 50.0, 0.0, 0.0]))
+Q = readonly(np.diag([50.0, 100.0, 100.0, 50.0, 0.0, 0.0]))
 #: R = rho * R_BASE.
-R_BASE = _ro(np.diag([0.1, 0.7]))
+R_BASE = readonly(np.diag([0.1, 0.7]))
 RHO = 0.3
 GAMMA = 2.5
 #: (4.60): F0 = K0_SEED @ C.
-K0_SEED = _ro([[-0.0888, -0.1875, 0.7076, -0.2328], [-0.1382, 0.0105, -0.0884, 0.0141]])
-F0_SEED = _ro(K0_SEED @ C)
+K0_SEED = readonly([[-0.0888, -0.1875, 0.7076, -0.2328], [-0.1382, 0.0105, -0.0884, 0.0141]])
+F0_SEED = readonly(K0_SEED @ C)
 #: (4.58) and (4.59) as printed (4 decimals).
-K_NASH_SEED = _ro([[-0.1395, -0.8714, 1.4785, -1.0000], [-0.1410, 0.0273, -0.1070, 0.0330]])
-N_NASH_SEED = _ro([[-0.0001, -0.0006, 0.0011, -0.0007], [-0.0005, 0.0001, -0.0004, 0.0001]])
+K_NASH_SEED = readonly([[-0.1395, -0.8714, 1.4785, -1.0000], [-0.1410, 0.0273, -0.1070, 0.0330]])
+N_NASH_SEED = readonly([[-0.0001, -0.0006, 0.0011, -0.0007], [-0.0005, 0.0001, -0.0004, 0.0001]])
 #: Q = K_ALG4 C'C for Algorithm 4 (section 4.4).
 K_ALG4 = 0.05
 #: "L2 norm difference" of K* and F~ O reported for Algorithm 4.
