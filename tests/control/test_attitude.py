@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from uavgames.control.attitude import MIXER, AttitudePID, AttitudeState, attitude_control, hover_delta, wrap_angle
-from uavgames.models.layout import EULER, OMEGA
+from uavgames.models.layout import EULER, N_STATE, OMEGA
 from uavgames.models.quadrotor import QuadrotorParams, dynamics, rotor_wrench
 from uavgames.sim.integrate import rk4_step
 
@@ -57,7 +57,7 @@ def test_wrap_angle():
 
 def test_closed_inner_loop_tracks_held_attitude_command():
     """The Table 1 PID with the assumed inertia settles on a held command (integral action)."""
-    x = np.zeros(12)
+    x = np.zeros(N_STATE)
     eta_des = np.array([0.1, -0.08, 0.3])
     state = AttitudeState.zeros()
     T = 0.002

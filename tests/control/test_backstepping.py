@@ -16,7 +16,7 @@ from uavgames.control.backstepping import (
 )
 from uavgames.control.trajectory import Hover, SeedPath
 from uavgames.errors import NotPositiveDefiniteError, ShapeError
-from uavgames.models.layout import POS, VEL
+from uavgames.models.layout import N_STATE, POS, VEL
 from uavgames.models.quadrotor import QuadrotorParams
 from uavgames.sim.quadsim import OffsetReference, SimConfig, simulate
 from uavgames.control.attitude import AttitudePID
@@ -65,7 +65,7 @@ def test_lyapunov_rate_formula_matches_derivative_of_V_along_J():
 
 
 def _ideal_run(traj, x0_pos, t_final=12.0, dt=1e-3):
-    x0 = np.zeros((1, 12))
+    x0 = np.zeros((1, N_STATE))
     x0[0, POS] = x0_pos
     cfg = SimConfig(t_final=t_final, dt=dt, control_dt=dt, inner_loop="ideal")
     return simulate(P, BacksteppingGains(), AttitudePID(), OffsetReference(traj, np.zeros((1, 3))), x0, cfg)

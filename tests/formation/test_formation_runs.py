@@ -9,7 +9,7 @@ from uavgames.formation.law import FormationLaw
 from uavgames.formation.links import DelaySpec, LossSpec
 from uavgames.graphs import Digraph
 from uavgames.io.scenario import load_scenario
-from uavgames.models.layout import POS, VEL
+from uavgames.models.layout import N_STATE, POS, POSVEL, VEL
 from uavgames.models.quadrotor import QuadrotorParams
 from uavgames.core.registry import run
 
@@ -31,7 +31,7 @@ def test_law_forces_equal_per_agent_distributed_computation_with_delays(loss):
     A, g = np.asarray(graph.adjacency), np.asarray(graph.pinning)
     acc = law._ref[2]
     for k, t in enumerate(times):
-        x = rng.normal(size=(4, 12))
+        x = rng.normal(size=(4, N_STATE))
         f, _, _, _ = law(k, t, x)
         rx = law.buffer.receive(t)  # what each link holds now (same call the law made)
         e = law.edges
@@ -91,8 +91,8 @@ def test_links_deliver_the_delayed_history():
     rng = np.random.default_rng(2)
     hist = []
     for k, t in enumerate(times):
-        x = rng.normal(size=(3, 12))
-        hist.append(x[:, 0:6].copy())
+        x = rng.normal(size=(3, N_STATE))
+        hist.append(x[:, POSVEL].copy())
         law(k, t, x)
         tau = law.buffer.delay(t)
         s = np.maximum(t - tau, 0.0) / dt
@@ -110,7 +110,7 @@ def test_leader_acceleration_policy_changes_unpinned_forces():
     form = Formation(graph, np.array([[0.0, -3, 0], [0, -6, 0]]))
     traj = SeedPath("circle", ramp_start=0.0, track_start=0.5)
     times = np.arange(401) * 0.002
-    x = np.zeros((3, 12))
+    x = np.zeros((3, N_STATE))
     x[:, POS] = form.node_offsets + [0, 0, 1]
     forces = {}
     for policy in ("all", "pinned", "none"):

@@ -8,7 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from uavgames.errors import NotFiniteError, ShapeError
-from uavgames.models.layout import EULER, OMEGA, POS, VEL
+from uavgames.models.layout import EULER, N_STATE, OMEGA, POS, VEL
 from uavgames.models.quadrotor import (
     QuadrotorParams,
     body_rates_from_euler_rates,
@@ -36,7 +36,7 @@ def test_hover_thrust_equals_weight_and_rest_is_equilibrium():
     mu, tau = rotor_wrench(P, np.full(4, P.omega_hover))
     assert mu == pytest.approx(P.mass * P.g, rel=1e-14)
     np.testing.assert_allclose(tau, 0.0, atol=1e-18)
-    x = np.zeros(12)
+    x = np.zeros(N_STATE)
     x[POS] = (1.0, -2.0, 3.0)
     np.testing.assert_allclose(dynamics(x, mu, tau, P), 0.0, atol=1e-14)
 
@@ -79,7 +79,7 @@ def test_euler_kinematics_match_rotation_derivative():
 
 
 def test_free_fall_is_exact_parabola():
-    x = np.zeros(12)
+    x = np.zeros(N_STATE)
     x[POS] = (0, 0, 10.0)
     x[VEL] = (1.0, 0, 0)
     f = lambda xx: dynamics(xx, 0.0, np.zeros(3), P)  # noqa: E731
@@ -96,7 +96,7 @@ def test_torque_free_rotation_conserves_angular_momentum_and_energy():
     """Euler's equation I w' = -w x I w: H in the Earth frame is constant.  The
     opposite sign of the gyroscopic term (a literal reading of 2.2 with
     S(w) v = w x v) conserves energy too, but not H."""
-    x = np.zeros(12)
+    x = np.zeros(N_STATE)
     x[EULER] = (0.1, 0.2, 0.3)
     x[OMEGA] = (1.0, 0.5, -2.0)
     h0 = _angular_momentum_earth(x)
@@ -113,7 +113,7 @@ def test_torque_free_rotation_conserves_angular_momentum_and_energy():
         I = np.asarray(P.inertia)
         d[OMEGA] = np.cross(w, I * w) / I
         return d
-    y = np.zeros(12)
+    y = np.zeros(N_STATE)
     y[EULER] = (0.1, 0.2, 0.3)
     y[OMEGA] = (1.0, 0.5, -2.0)
     for _ in range(2000):
@@ -122,7 +122,7 @@ def test_torque_free_rotation_conserves_angular_momentum_and_energy():
 
 
 def test_rk4_is_fourth_order_on_the_full_model():
-    x0 = np.zeros(12)
+    x0 = np.zeros(N_STATE)
     x0[EULER] = (0.2, -0.1, 0.4)
     x0[OMEGA] = (0.5, -0.3, 0.8)
     tau = np.array([1e-3, -2e-3, 5e-4])
@@ -147,7 +147,7 @@ def test_params_validation():
         QuadrotorParams(inertia=(1e-3, 1e-3))
     with pytest.raises(ShapeError, match="last dimension 12"):
         check_state(np.zeros(11))
-    bad = np.zeros(12)
+    bad = np.zeros(N_STATE)
     bad[3] = np.nan
     with pytest.raises(NotFiniteError):
         check_state(bad)
@@ -157,7 +157,7 @@ def test_inlined_dynamics_equal_the_composed_equations():
     """dynamics() inlines (2.6) and the inverse of (2.1) for speed; pin it to the
     named functions."""
     rng = np.random.default_rng(3)
-    x = rng.normal(size=(20, 12))
+    x = rng.normal(size=(20, N_STATE))
     mu = rng.uniform(1, 10, 20)
     tau = rng.normal(scale=1e-2, size=(20, 3))
     d = dynamics(x, mu, tau, P)

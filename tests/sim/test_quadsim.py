@@ -7,7 +7,7 @@ from uavgames.control.attitude import AttitudePID
 from uavgames.control.backstepping import BacksteppingGains
 from uavgames.control.trajectory import Hover, SeedPath, Takeoff
 from uavgames.errors import RateError, ShapeError, SingularAttitudeError
-from uavgames.models.layout import EULER, OMEGA, POS, VEL
+from uavgames.models.layout import EULER, N_STATE, OMEGA, POS, VEL
 from uavgames.models.quadrotor import QuadrotorParams
 from uavgames.sim.quadsim import OffsetReference, SimConfig, simulate, simulate_per_agent
 from uavgames.sim.result import ExitReason
@@ -31,7 +31,7 @@ def test_control_period_must_be_multiple_of_step():
 
 
 def _agents(n, rng):
-    x0 = np.zeros((n, 12))
+    x0 = np.zeros((n, N_STATE))
     x0[:, POS] = rng.normal(scale=0.1, size=(n, 3)) + [0, 0, 1.0]
     x0[:, VEL] = rng.normal(scale=0.1, size=(n, 3))
     x0[:, EULER] = rng.normal(scale=0.05, size=(n, 3))
@@ -51,7 +51,7 @@ def test_batched_equals_per_agent_reference(inner_loop):
     a = simulate(P, G, PID, ref, x0, cfg)
     b = simulate_per_agent(P, G, PID, ref, x0, cfg)
     assert a.exit_reason is b.exit_reason is ExitReason.FINISHED
-    assert a.states.shape == (1501, 4, 12)
+    assert a.states.shape == (1501, 4, N_STATE)
     for name in ("states", "pos_ref", "force_des", "euler_des", "thrust", "torque", "rotor_speed"):
         np.testing.assert_allclose(getattr(a, name), getattr(b, name), rtol=0, atol=1e-12, err_msg=name)
     # agents really move differently (the comparison is not trivially equal)
@@ -68,7 +68,7 @@ def test_sampled_data_instability_ends_as_diverged_without_warnings():
     """J (2.33) is Hurwitz for any positive gains, but with F_d held over a 0.1 s
     period, K1 = K2 = 20 on x/y is unstable: the run must stop as 'diverged'.
     (pytest turns RuntimeWarnings, e.g. overflow, into errors in this suite.)"""
-    x0 = np.zeros((1, 12))
+    x0 = np.zeros((1, N_STATE))
     x0[0, 0], x0[0, 2] = 0.01, 1.0
     gains = BacksteppingGains(K1=(20, 20, 3), K2=(20, 20, 3))
     cfg = SimConfig(t_final=20.0, dt=0.1, control_dt=0.1, inner_loop="ideal", position_bound=10.0)
@@ -87,7 +87,7 @@ def test_sampled_data_instability_ends_as_diverged_without_warnings():
 
 
 def test_downward_force_mid_run_ends_as_singular_attitude():
-    x0 = np.zeros((1, 12))
+    x0 = np.zeros((1, N_STATE))
     x0[0, 2] = 1.0
     ref = OffsetReference(Takeoff(z0=1.0, z1=-50.0, duration=0.5, t0=1.0), np.zeros((1, 3)))
     res = simulate(P, G, PID, ref, x0, SimConfig(t_final=5.0))
@@ -98,7 +98,7 @@ def test_downward_force_mid_run_ends_as_singular_attitude():
 
 
 def test_infeasible_force_at_start_raises():
-    x0 = np.zeros((1, 12))
+    x0 = np.zeros((1, N_STATE))
     x0[0, 2] = 10.0
     ref = OffsetReference(Hover((0, 0, 0.0)), np.zeros((1, 3)))
     with pytest.raises(SingularAttitudeError, match="f_zd"):
@@ -108,14 +108,14 @@ def test_infeasible_force_at_start_raises():
 def test_progress_reaches_one():
     seen = []
     ref = OffsetReference(Hover(), np.zeros((1, 3)))
-    x0 = np.zeros((1, 12))
+    x0 = np.zeros((1, N_STATE))
     x0[0, 2] = 1.0
     simulate(P, G, PID, ref, x0, SimConfig(t_final=0.5), progress=seen.append)
     assert seen[-1] == 1.0 and all(0 <= s <= 1 for s in seen) and len(seen) > 10
 
 
 def _step_batch(steps):
-    x0 = np.zeros((len(steps), 12))
+    x0 = np.zeros((len(steps), N_STATE))
     x0[:, 2] = 1.0
     x0[:, 0] = -np.asarray(steps)
     return x0, OffsetReference(Hover(), np.zeros((len(steps), 3)))
@@ -146,7 +146,7 @@ def test_stop_on_all_keeps_independent_agents_running():
 
 
 def test_stop_on_all_per_agent_divergence():
-    x0 = np.zeros((2, 12))
+    x0 = np.zeros((2, N_STATE))
     x0[:, 2] = 1.0
     x0[1, 0] = 0.01
     gains = BacksteppingGains(K1=(20, 20, 3), K2=(20, 20, 3))

@@ -64,11 +64,7 @@ class BacksteppingGains:
 
 def error_matrix(gains: BacksteppingGains) -> np.ndarray:
     """J of (2.33): ``[[0, I], [-(K1 K2 + I), -(K1 + K2)]]``, shape (6, 6)."""
-    J = np.zeros((6, 6))
-    J[:3, 3:] = np.eye(3)
-    J[3:, :3] = -np.diag(gains.kp)
-    J[3:, 3:] = -np.diag(gains.kd)
-    return J
+    return np.block([[np.zeros((3, 3)), np.eye(3)], [-np.diag(gains.kp), -np.diag(gains.kd)]])
 
 
 def desired_force(

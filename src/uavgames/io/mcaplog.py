@@ -31,7 +31,7 @@ from mcap.reader import make_reader
 from mcap.writer import CompressionType, Writer
 
 from uavgames import __version__
-from uavgames.models.layout import EULER, POS, VEL
+from uavgames.models.layout import EULER, N_STATE, POS, VEL
 from uavgames.models.rotations import euler_to_quat
 from uavgames.sim.result import SimResult
 
@@ -229,7 +229,7 @@ def _check(result: SimResult) -> tuple[int, int]:
     k = t.shape[0]
     states = np.asarray(result.states)
     if states.ndim != 3 or states.shape[0] != k:
-        raise ValueError(f"result.states must be (K={k}, N, 12), got {states.shape}")
+        raise ValueError(f"result.states must be (K={k}, N, {N_STATE}), got {states.shape}")
     n = states.shape[1]
     expected = {
         "pos_ref": (k, n, 3),

@@ -391,7 +391,7 @@ def _run(
 def _initial_states(x0) -> np.ndarray:
     x0 = check_state(np.atleast_2d(np.asarray(x0, dtype=float)), "x0")
     if x0.ndim != 2:
-        raise ShapeError(f"x0 must have shape (N, 12); got {x0.shape}")
+        raise ShapeError(f"x0 must have shape (N, {N_STATE}); got {x0.shape}")
     return x0
 
 
