@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from _delay_oracles import SEED_GRAPHS
+from delay_oracles import SEED_GRAPHS
 
 from uavgames.control.backstepping import BacksteppingGains
 from uavgames.delay import (

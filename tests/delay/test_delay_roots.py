@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from _delay_oracles import (
+from delay_oracles import (
     SEED_GRAPHS,
     assert_same_roots,
     growth_rate,

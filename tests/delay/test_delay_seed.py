@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from _delay_oracles import SEED_GRAPHS, commuting_margin, jc_eigenvalues
+from delay_oracles import SEED_GRAPHS, commuting_margin, jc_eigenvalues
 
 from uavgames.control.backstepping import BacksteppingGains
 from uavgames.delay import (

@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 
-from uavgames.analysis.delay import delay_margin, formation_matrix, rightmost_roots
 from uavgames.control.backstepping import BacksteppingGains
+from uavgames.delay import delay_margin, rightmost_roots, simulate_dde
+from uavgames.formation.matrices import formation_matrix
 from uavgames.graphs import Digraph
-from uavgames.sim.dde import simulate_dde
 
 GRAPHS = {
     "2.59": Digraph([[0, 0, 0], [1, 0, 0], [0, 1, 0]], [1, 0, 0]),

@@ -2,27 +2,22 @@
 
 from __future__ import annotations
 
-import sys
-from pathlib import Path
-
 import numpy as np
 import pytest
+from delay_oracles import (  # tests/delay_oracles.py (tests/ is on pytest's pythonpath)
+    SEED_GRAPHS,
+    assert_same_roots,
+)
 
-# the shared oracles live with the delay-toolkit tests (tests/delay/_delay_oracles.py)
-_ORACLES = str(Path(__file__).resolve().parents[1] / "delay")
-if _ORACLES not in sys.path:
-    sys.path.insert(0, _ORACLES)
-from _delay_oracles import SEED_GRAPHS, assert_same_roots  # noqa: E402
-
-from uavgames.control.backstepping import BacksteppingGains, error_matrix  # noqa: E402
-from uavgames.errors import GraphError, ShapeError  # noqa: E402
-from uavgames.formation.matrices import (  # noqa: E402
+from uavgames.control.backstepping import BacksteppingGains, error_matrix
+from uavgames.errors import GraphError, ShapeError
+from uavgames.formation.matrices import (
     formation_matrix,
     physical_delay_matrices,
     seed_delay_matrices,
     theorem2,
 )
-from uavgames.graphs import Digraph  # noqa: E402
+from uavgames.graphs import Digraph
 
 GAINS = BacksteppingGains()
 
