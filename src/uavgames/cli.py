@@ -80,8 +80,7 @@ def run(
 def scenarios() -> None:
     """List the built-in scenarios."""
     for name in builtin_names():
-        scn = load_scenario(name)
-        print(f"{name:28s} {scn.kind:10s} {scn.description}")
+        print(f"{name:28s} {load_scenario(name).description}")
 
 
 @app.command()

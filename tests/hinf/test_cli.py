@@ -8,7 +8,7 @@ import yaml
 from typer.testing import CliRunner
 
 from uavgames.hinf.cli import app
-from uavgames.hinf.config import builtin_plants, load_plant
+from uavgames.hinf.plant_files import builtin_plants, load_plant
 from uavgames.models import f16_lateral as f16m
 
 from .conftest import random_plant
@@ -110,3 +110,17 @@ def test_builtin_plants_load():
     pl, learning, _ = load_plant("f16-lateral")
     assert learning.k == f16m.K_ALG4 and pl.gamma == 2.5
     assert learning.groups_for(6, 2, 2) == 90
+
+
+def test_shipped_f16_plant_file_is_the_model_exactly():
+    """hinf/plants/f16-lateral.yaml is a plant file like any other; its numbers are those of
+    models/f16_lateral.py (the one cited place), entry by entry, bit for bit."""
+    from uavgames.hinf.plant import f16_lateral
+
+    pl, learning, _ = load_plant("f16-lateral")
+    ref = f16_lateral()
+    for name in ("A", "B", "C", "D", "Q", "R", "F0"):
+        np.testing.assert_array_equal(getattr(pl, name), getattr(ref, name), err_msg=name)
+    assert pl.gamma == ref.gamma == f16m.GAMMA and pl.name == "f16-lateral"
+    assert learning.k == f16m.K_ALG4
+    assert {"f16-lateral", "example-4state"} <= set(builtin_plants())

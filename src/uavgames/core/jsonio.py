@@ -14,7 +14,7 @@ from __future__ import annotations
 import enum
 import json
 import math
-from pathlib import PurePath
+from pathlib import Path, PurePath
 from types import MappingProxyType
 from typing import Any, Mapping
 
@@ -59,8 +59,6 @@ def dumps(v: Any, indent: int | None = None) -> str:
 
 def write_json(path, v: Any) -> PurePath:
     """Write ``v`` as indented strict JSON to ``path`` (via a temporary file, then rename)."""
-    from pathlib import Path
-
     path = Path(path)
     tmp = path.with_name(path.name + ".tmp")
     tmp.write_text(dumps(v, indent=2) + "\n")

@@ -14,6 +14,7 @@ import warnings
 from dataclasses import dataclass, field
 from typing import Any
 
+import cvxpy as cp
 import numpy as np
 from numpy.typing import ArrayLike
 
@@ -50,8 +51,6 @@ class LmiResult:
 
 
 def _solve_lmi(build, n: int) -> tuple[str, FloatArray | None, FloatArray | None]:
-    import cvxpy as cp
-
     P = cp.Variable((n, n), symmetric=True)
     S = cp.Variable((n, n), symmetric=True)
     cons = build(cp, P, S)

@@ -17,13 +17,15 @@ Critical attenuation levels: :func:`critical_levels`, :func:`gamma_star_gare`,
 """
 
 from uavgames.hinf.certificate import Certificate, certify, l2_gain, l2_gain_hamiltonian
-from uavgames.hinf.config import AlgorithmConfig, LearningConfig, METHODS, builtin_plants, design, load_plant
 from uavgames.hinf.data import OutputData, ProbingNoise, StateData, collect_data
 from uavgames.hinf.designs import alg1, alg2, initial_gain, nash, suboptimal
 from uavgames.hinf.gamma_star import CriticalLevels, critical_levels, gamma_star_gare, gamma_star_sufficient
 from uavgames.hinf.learning import LearningResult, alg3, alg4, min_data_groups
 from uavgames.hinf.plant import HinfPlant, f16_lateral, make_plant
+from uavgames.hinf.plant_files import builtin_plants, load_plant
 from uavgames.hinf.result import HinfDesign, IterationRecord
+from uavgames.hinf.schema import AlgorithmConfig, LearningConfig
+from uavgames.hinf.workflow import METHODS, design
 
 __all__ = [
     "HinfPlant", "make_plant", "f16_lateral",

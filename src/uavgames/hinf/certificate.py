@@ -26,7 +26,9 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+import control
 from uavgames.core.arrays import readonly
+from uavgames.core.jsonio import to_jsonable
 from uavgames.errors import LyapunovError
 from uavgames.hinf.plant import HinfPlant
 from uavgames.linalg import as_matrix, is_detectable, is_stabilizable, solve_lyapunov
@@ -61,7 +63,6 @@ def l2_gain(A: ArrayLike, Bw: ArrayLike, Cz: ArrayLike) -> float:
 
     Returns ``inf`` when ``A`` is not Hurwitz (the L2 gain is unbounded).
     """
-    import control
 
     A = np.asarray(A, float)
     if np.max(np.linalg.eigvals(A).real) >= 0:
@@ -211,33 +212,28 @@ class Certificate:
     residual_4_26: float
     P_min_eig: float
 
-    def as_dict(self) -> dict:
-        """JSON-ready dict (inf is written as None)."""
-
-        def num(v: float):
-            v = float(v)
-            return v if np.isfinite(v) else None
-
-        return {
+    def to_dict(self) -> dict:
+        """The certificate as plain values; an infinite ``l2_gain`` (unstable loop) is ``None`` (JSON ``null``)."""
+        return to_jsonable({
             "stable": bool(self.stable),
             "stable_worst_case": bool(self.stable_worst_case),
-            "max_real_eig": num(self.max_real_eig),
-            "max_real_eig_worst_case": num(self.max_real_eig_worst_case),
-            "l2_gain": num(self.l2_gain),
-            "gamma": num(self.gamma),
+            "max_real_eig": self.max_real_eig,
+            "max_real_eig_worst_case": self.max_real_eig_worst_case,
+            "l2_gain": self.l2_gain,
+            "gamma": self.gamma,
             "l2_gain_below_gamma": bool(self.l2_gain_below_gamma),
             "sufficient_condition": bool(self.sufficient_condition),
             "sufficient_condition_theorem6": bool(self.sufficient_condition_theorem6),
             "assumption3": bool(self.assumption3),
             "assumption4": bool(self.assumption4),
             "assumption5": bool(self.assumption5),
-            "cost": num(self.cost),
-            "cost_closed_loop": num(self.cost_closed_loop),
-            "residual_4_26": num(self.residual_4_26),
-            "P_min_eig": num(self.P_min_eig),
-            "eigenvalues": [[float(z.real), float(z.imag)] for z in self.eigenvalues],
-            "eigenvalues_worst_case": [[float(z.real), float(z.imag)] for z in self.eigenvalues_worst_case],
-        }
+            "cost": self.cost,
+            "cost_closed_loop": self.cost_closed_loop,
+            "residual_4_26": self.residual_4_26,
+            "P_min_eig": self.P_min_eig,
+            "eigenvalues": self.eigenvalues,
+            "eigenvalues_worst_case": self.eigenvalues_worst_case,
+        })
 
 
 def _sorted_eig(M: FloatArray) -> NDArray[np.complex128]:

@@ -2,7 +2,7 @@
 
 ``design PLANT [--method nash|suboptimal|alg1|alg2|alg3|alg4] [--gamma G] [--set key=value ...] [--json]``
 and ``gamma-star PLANT [--json]``.  PLANT is a YAML plant file (see
-:mod:`uavgames.hinf.config`) or the built-in name ``f16-lateral``.  With
+:mod:`uavgames.hinf.plant_files`) or a built-in name (``f16-lateral``, ``example-4state``).  With
 ``--json`` exactly one JSON object is printed (also on a named error:
 ``{"error": ClassName, "message": ...}`` with exit code 2).
 """
@@ -16,8 +16,10 @@ import typer
 
 from uavgames.core.cli import emit_json, error_boundary
 from uavgames.errors import ScenarioError
-from uavgames.hinf.config import METHODS, design as run_design, load_plant
 from uavgames.hinf.gamma_star import critical_levels
+from uavgames.hinf.plant_files import load_plant
+from uavgames.hinf.workflow import METHODS
+from uavgames.hinf.workflow import design as run_design
 
 app = typer.Typer(add_completion=False, no_args_is_help=True,
                   help="H-infinity static output-feedback design (seed chapter 4).")
@@ -41,7 +43,7 @@ def design(
             raise ScenarioError(f"unknown --method {method!r}; choose one of {', '.join(METHODS)}.")
         pl, learning, algorithm = load_plant(plant, set_, gamma)
         result = run_design(pl, method, learning=learning, algorithm=algorithm)
-    out = result.as_dict()
+    out = result.to_dict()
     if as_json:
         emit_json(out)
         return
@@ -67,7 +69,7 @@ def gamma_star(
     with error_boundary(as_json):
         pl, _, _ = load_plant(plant, set_)
         levels = critical_levels(pl)
-    out = {"plant": pl.name, "gamma": pl.gamma, **levels.as_dict()}
+    out = {"plant": pl.name, "gamma": pl.gamma, **levels.to_dict()}
     if as_json:
         emit_json(out)
         return

@@ -23,6 +23,7 @@ from numpy.typing import ArrayLike
 from uavgames.core.arrays import readonly
 from uavgames.errors import ConvergenceError, LyapunovError, NotStabilizingError, RiccatiError
 from uavgames.hinf.certificate import certify
+from uavgames.hinf.gamma_star import gamma_star_gare
 from uavgames.hinf.plant import HinfPlant
 from uavgames.hinf.result import HinfDesign, IterationRecord
 from uavgames.linalg import (
@@ -42,8 +43,6 @@ ALG1_VARIANTS = ("seed", "newton")
 
 
 def _gamma_message(plant: HinfPlant, Q=None) -> str:
-    from uavgames.hinf.gamma_star import gamma_star_gare
-
     try:
         _, hi = gamma_star_gare(plant.A, plant.B, plant.Q if Q is None else Q, plant.R, plant.D, rtol=1e-6)
     except RiccatiError:

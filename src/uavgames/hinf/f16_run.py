@@ -12,11 +12,14 @@ import numpy as np
 import scipy.linalg as sla
 from numpy.typing import NDArray
 
-from uavgames.hinf.config import LearningConfig, design
+from uavgames.core.arrays import readonly
 from uavgames.hinf.designs import alg1, alg2, nash
 from uavgames.hinf.plant import f16_lateral
-from uavgames.hinf.result import HinfDesign, frozen
+from uavgames.hinf.result import HinfDesign
+from uavgames.hinf.schema import LearningConfig
+from uavgames.hinf.workflow import design
 from uavgames.linalg import observability_matrix, solve_gare
+from uavgames.models import f16_lateral as f16
 
 __all__ = ["F16Run", "f16_run", "simulate_linear", "X0_FIGURES"]
 
@@ -65,8 +68,6 @@ class F16Run:
 
 def f16_run(t_final: float = 10.0, dt: float = 0.01, seed: int = 0) -> F16Run:
     """Run every chapter-4 method on the F-16 and simulate the figure responses."""
-    from uavgames.models import f16_lateral as f16
-
     pl = f16_lateral()
     x0 = np.array(X0_FIGURES)
     dn = nash(pl)
@@ -81,6 +82,6 @@ def f16_run(t_final: float = 10.0, dt: float = 0.01, seed: int = 0) -> F16Run:
     O = observability_matrix(pl.A, pl.C)[: a4.K.shape[1]]
     err = np.array([np.linalg.norm(h.F @ O - Kstar, 2) for h in a4.history])
     C = pl.C
-    return F16Run(t=frozen(t), y_open=frozen(x_open @ C.T), y_nash=frozen(x_nash @ C.T),
-                  y_alg4=frozen(x_alg4 @ C.T), nash=dn, alg1=a1, alg2=a2, alg3=a3, alg4=a4,
-                  alg4_error=frozen(err))
+    return F16Run(t=readonly(t), y_open=readonly(x_open @ C.T), y_nash=readonly(x_nash @ C.T),
+                  y_alg4=readonly(x_alg4 @ C.T), nash=dn, alg1=a1, alg2=a2, alg3=a3, alg4=a4,
+                  alg4_error=readonly(err))

@@ -25,7 +25,9 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
+from uavgames.core.jsonio import to_jsonable
 from uavgames.errors import RiccatiError
+from uavgames.hinf.certificate import l2_gain, performance_output
 from uavgames.hinf.plant import HinfPlant
 from uavgames.linalg import solve_gare
 
@@ -118,23 +120,19 @@ class CriticalLevels:
     opfb_l2_gain: float | None
     opfb_crossing: float | None
 
-    def as_dict(self) -> dict:
-        def num(v):
-            return None if v is None or not np.isfinite(v) else float(v)
-
-        return {
-            "gamma_star": num(self.gare),
-            "gamma_star_bracket": [num(self.gare_bracket[0]), num(self.gare_bracket[1])],
-            "gamma_star_kleinman": num(self.sufficient),
-            "gamma_star_theorem6": num(self.theorem6),
-            "opfb_l2_gain": num(self.opfb_l2_gain),
-            "opfb_crossing": num(self.opfb_crossing),
-        }
+    def to_dict(self) -> dict:
+        """The levels as plain values; a level that does not exist (or is infinite) is ``None``."""
+        return to_jsonable({
+            "gamma_star": self.gare,
+            "gamma_star_bracket": [self.gare_bracket[0], self.gare_bracket[1]],
+            "gamma_star_kleinman": self.sufficient,
+            "gamma_star_theorem6": self.theorem6,
+            "opfb_l2_gain": self.opfb_l2_gain,
+            "opfb_crossing": self.opfb_crossing,
+        })
 
 
 def _opfb_gain(plant: HinfPlant, gamma: float) -> float:
-    from uavgames.hinf.certificate import l2_gain, performance_output
-
     sol = solve_gare(plant.A, plant.B, plant.Q, plant.R, plant.D, gamma)
     Kx = sol.K @ plant.Cplus @ plant.C
     return l2_gain(plant.A - plant.B @ Kx, plant.D, performance_output(plant.Q, plant.R, Kx))

@@ -29,6 +29,7 @@ from uavgames.linalg import (
     require_stabilizable,
     right_inverse,
 )
+from uavgames.models import f16_lateral as f16
 
 __all__ = ["HinfPlant", "make_plant", "f16_lateral"]
 
@@ -161,8 +162,6 @@ def make_plant(
 
 def f16_lateral(rho: float | None = None, gamma: float | None = None) -> HinfPlant:
     """The seed's F-16 lateral example (4.56)-(4.57), ``rho = 0.3``, ``gamma = 2.5``, F0 of (4.60)."""
-    from uavgames.models import f16_lateral as f16
-
     Q, R = f16.weights(f16.RHO if rho is None else rho)
     return make_plant(f16.A, f16.B, f16.C, f16.D, Q, R, f16.GAMMA if gamma is None else gamma,
                       F0=f16.F0_SEED, name="f16-lateral")

@@ -26,17 +26,20 @@ import numpy as np
 
 from uavgames.core.verdict import DIFFERS, FAILS, HOLDS, Row
 from uavgames.errors import UavgamesError
-
+from uavgames.hinf.designs import alg1, alg2, nash
+from uavgames.hinf.gamma_star import critical_levels
+from uavgames.hinf.learning import alg4, collect_data
+from uavgames.hinf.plant import f16_lateral
+from uavgames.hinf.schema import LearningConfig
+from uavgames.hinf.workflow import design
+from uavgames.linalg import solve_gare_hamiltonian
+from uavgames.models import f16_lateral as f16
 
 __all__ = ["rows", "EXPERIMENTS"]
 
 
 @lru_cache(maxsize=1)
 def _f16():
-    from uavgames.hinf.designs import alg1, alg2, nash
-    from uavgames.hinf.plant import f16_lateral
-    from uavgames.linalg import solve_gare_hamiltonian
-
     pl = f16_lateral()
     dn = nash(pl)
     ham = solve_gare_hamiltonian(pl.A, pl.B, pl.Q, pl.R, pl.D, pl.gamma)
@@ -53,8 +56,6 @@ def _equation(experiment: str) -> str:
 
 
 def row_k_nash() -> Row:
-    from uavgames.models import f16_lateral as f16
-
     pl, dn, a1, a2, ham = _f16()
     diff = float(np.max(np.abs(dn.K - f16.K_NASH_SEED)))
     k_ham = ham.K @ pl.Cplus
@@ -70,8 +71,6 @@ def row_k_nash() -> Row:
 
 
 def row_n_nash() -> Row:
-    from uavgames.models import f16_lateral as f16
-
     pl, dn, a1, _, ham = _f16()
     diff = float(np.max(np.abs(dn.N - f16.N_NASH_SEED)))
     agree = float(np.max(np.abs(a1.N - dn.N)))
@@ -107,8 +106,6 @@ def row_alg2() -> Row:
 
 
 def row_alg3() -> Row:
-    from uavgames.hinf.config import LearningConfig, design
-
     pl, dn, *_ = _f16()
     try:
         res = design(pl, "alg3", learning=LearningConfig(seed=0))
@@ -126,10 +123,6 @@ def row_alg3() -> Row:
 
 
 def row_alg4() -> Row:
-    from uavgames.hinf.config import LearningConfig, design
-    from uavgames.hinf.learning import alg4, collect_data
-    from uavgames.models import f16_lateral as f16
-
     pl, *_ = _f16()
     cfg = LearningConfig(seed=0, k=f16.K_ALG4)
     try:
@@ -159,8 +152,6 @@ def row_alg4() -> Row:
 
 @lru_cache(maxsize=1)
 def _levels():
-    from uavgames.hinf.gamma_star import critical_levels
-
     pl, *_ = _f16()
     return critical_levels(pl)
 
@@ -179,8 +170,6 @@ def _levels_text(lv) -> str:
 
 
 def row_gamma_star() -> Row:
-    from uavgames.models import f16_lateral as f16
-
     lv = _levels()
     hits = _match(f16.GAMMA_STAR_SEED, lv)
     return _row("hinf gamma* 'of Theorems 6 and 11', F-16", f"gamma* = {f16.GAMMA_STAR_SEED}", _levels_text(lv),
@@ -189,10 +178,6 @@ def row_gamma_star() -> Row:
 
 
 def row_gamma_star_kleinman() -> Row:
-    from uavgames.models import f16_lateral as f16
-
-    from uavgames.hinf.designs import alg1, alg2
-
     pl, *_ = _f16()
     lv = _levels()
     hits = _match(f16.GAMMA_STAR_KLEINMAN_SEED, lv)

@@ -9,35 +9,14 @@ from typing import Any, Mapping
 import numpy as np
 from numpy.typing import NDArray
 
-from uavgames.core.arrays import readonly
+from uavgames.core.jsonio import to_jsonable
 from uavgames.hinf.certificate import Certificate
 
-__all__ = ["IterationRecord", "HinfDesign", "frozen", "jsonable"]
+__all__ = ["IterationRecord", "HinfDesign"]
 
 FloatArray = NDArray[np.float64]
 
 
-#: Read-only float64 copy: :func:`uavgames.core.arrays.readonly` under its old name (hinf/config.py
-#: and hinf/f16_run.py import it from here; new code imports ``readonly``).
-frozen = readonly
-
-
-def jsonable(v: Any) -> Any:
-    """Convert arrays / numpy scalars / tuples to JSON-ready values (inf -> None)."""
-    if isinstance(v, np.ndarray):
-        return jsonable(v.tolist())
-    if isinstance(v, (list, tuple)):
-        return [jsonable(x) for x in v]
-    if isinstance(v, Mapping):
-        return {str(k): jsonable(x) for k, x in v.items()}
-    if isinstance(v, (bool, np.bool_)):
-        return bool(v)
-    if isinstance(v, (int, np.integer)):
-        return int(v)
-    if isinstance(v, (float, np.floating)):
-        f = float(v)
-        return f if np.isfinite(f) else None
-    return v
 
 
 @dataclass(frozen=True, eq=False)
@@ -70,8 +49,8 @@ class IterationRecord:
     step: float
     extra: Mapping[str, float] = field(default_factory=lambda: MappingProxyType({}))
 
-    def as_dict(self) -> dict:
-        return jsonable({"k": self.k, "F": self.F, "K": self.K, "N": self.N, "cost": self.cost,
+    def to_dict(self) -> dict:
+        return to_jsonable({"k": self.k, "F": self.F, "K": self.K, "N": self.N, "cost": self.cost,
                          "step": self.step, **dict(self.extra)})
 
 
@@ -121,9 +100,9 @@ class HinfDesign:
     feedback: str = "y"
     extras: Mapping[str, Any] = field(default_factory=lambda: MappingProxyType({}))
 
-    def as_dict(self) -> dict:
+    def to_dict(self) -> dict:
         """The JSON object of ``uavgames hinf design --json``."""
-        return jsonable({
+        return to_jsonable({
             "method": self.method,
             "K": self.K,
             "N": self.N,
@@ -133,7 +112,7 @@ class HinfDesign:
             "feedback": self.feedback,
             "iterations": self.iterations,
             "converged": self.converged,
-            "history": [h.as_dict() for h in self.history],
-            "certificate": self.certificate.as_dict(),
+            "history": [h.to_dict() for h in self.history],
+            "certificate": self.certificate.to_dict(),
             "extras": dict(self.extras),
         })

@@ -1,15 +1,66 @@
-"""Schema of kind ``hinf``: the F-16 H-infinity static output-feedback study (seed section 4.4)."""
+"""Schemas of chapter 4: kind ``hinf`` (the F-16 study, seed section 4.4) and plant files
+(``uavgames hinf design PLANT``) with their learning and algorithm settings."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Annotated, Literal
+from typing import Annotated, Literal, Optional
 
 from pydantic import Field
 
-from uavgames.core.schema import PosFloat, ScenarioHeader
+from uavgames.core.schema import Matrix, Model, PosFloat, ScenarioHeader
+from uavgames.hinf.learning import min_data_groups
 
-__all__ = ["HinfScenario", "F16Study"]
+__all__ = ["HinfScenario", "F16Study", "LearningConfig", "AlgorithmConfig", "PlantFile"]
+
+
+class LearningConfig(Model):
+    """Data collection and learner settings for Algorithms 3-4 (defaults are plant-independent)."""
+
+    T: PosFloat = 0.1
+    n_groups: Optional[Annotated[int, Field(ge=1)]] = None
+    steps: Annotated[int, Field(ge=2, multiple_of=2)] = 100
+    noise: PosFloat = 1.0
+    disturbance_noise: PosFloat = 1.0
+    n_sines: Annotated[int, Field(ge=1)] = 8
+    w_min: PosFloat = 0.1
+    w_max: PosFloat = 30.0
+    seed: int = 0
+    k: PosFloat = 1.0
+    n_blocks: Optional[Annotated[int, Field(ge=1)]] = None
+    tol: PosFloat = 1e-10
+    max_iter: Annotated[int, Field(ge=1)] = 50
+
+    def groups_for(self, n: int, m: int, p: int) -> int:
+        """``n_groups`` or, when unset, twice the minimum n(n+1)/2 + np + nm (Remark 15)."""
+        return int(self.n_groups) if self.n_groups is not None else 2 * min_data_groups(n, m, p)
+
+
+class AlgorithmConfig(Model):
+    """Settings of the model-based iterations (Algorithms 1-2)."""
+
+    variant: Literal["seed", "newton"] = "seed"
+    tol: PosFloat = 1e-12
+    max_iter: Annotated[int, Field(ge=1)] = 200
+
+
+class PlantFile(Model):
+    """A plant file (keys: docs/chapter4.md): the matrices of (4.1)-(4.5), gamma and the design settings."""
+
+    name: str = "plant"
+    description: str = ""
+    A: Matrix
+    B: Matrix
+    C: Matrix
+    D: Matrix
+    Q: Matrix
+    R: Matrix
+    gamma: PosFloat
+    F0: Optional[Matrix] = None
+    L: Optional[Matrix] = None
+    X0: Optional[Matrix] = None
+    algorithm: AlgorithmConfig = AlgorithmConfig()
+    learning: LearningConfig = LearningConfig()
 
 
 @dataclass(frozen=True)

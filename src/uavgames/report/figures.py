@@ -11,7 +11,9 @@ import os
 import pathlib
 
 import numpy as np
+from matplotlib import colormaps
 from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
 
 from uavgames.models.layout import EULER, POS
 from uavgames.sim.result import SimResult
@@ -22,8 +24,6 @@ _DPI = 120
 
 
 def _colors(n: int) -> list:
-    from matplotlib import colormaps
-
     if n <= 10:
         cmap = colormaps["tab10"]
         return [cmap(i) for i in range(n)]
@@ -42,8 +42,6 @@ def _save(fig: Figure, path: pathlib.Path) -> pathlib.Path:
 
 
 def _legend_handles(colors: list, with_desired: bool, names: list[str] | None = None) -> tuple[list, list]:
-    from matplotlib.lines import Line2D
-
     handles = [Line2D([], [], color=c, lw=1.5) for c in colors]
     labels = list(names) if names is not None else [f"UAV {j + 1}" for j in range(len(colors))]
     if with_desired:

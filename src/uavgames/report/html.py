@@ -26,6 +26,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
+import plotly.offline
+
+from uavgames import __version__
 from uavgames.core.jsonio import dumps
 
 __all__ = ["ReportSection", "write_report", "render_report", "VERDICTS"]
@@ -191,7 +194,6 @@ def _section(k: int, s: ReportSection) -> list[str]:
 def render_report(rows: Sequence[Any], sections: Sequence[ReportSection] = (), *,
                   title: str = "uavgames reproduce", seed_label: str = "seed") -> str:
     """The report's HTML text (see :func:`write_report`)."""
-    from uavgames import __version__
 
     sections = tuple(sections)
     _check_sections(sections)
@@ -215,7 +217,6 @@ def render_report(rows: Sequence[Any], sections: Sequence[ReportSection] = (), *
         out.append('<nav id="report-sections"><h2>Runs</h2><ul>'
                    + "".join(f'<li><a href="#{_e(s.id)}">{_e(s.title)}</a></li>' for s in sections) + "</ul></nav>")
     if need_plotly:
-        import plotly.offline
 
         js = plotly.offline.get_plotlyjs()
         if "</script" in js.lower() or "<!--" in js:

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import numpy as np
+import plotly.colors
+import plotly.graph_objects as go
 
 from uavgames.models.layout import NAMES, POS, X, Y, Z
 from uavgames.sim.result import SimResult
@@ -49,8 +51,6 @@ def path3d_figure(result: SimResult, names: list[str] | None = None, title: str 
         ``{"data": [...], "layout": {...}}`` with plain lists (``fig.to_dict()``),
         ready for :class:`uavgames.report.html.ReportSection`.
     """
-    import plotly.colors
-    import plotly.graph_objects as go
 
     if max_points < 2:
         raise ValueError("path3d_figure: max_points must be at least 2")
