@@ -11,9 +11,8 @@ import math
 import numpy as np
 import pytest
 
+from uavgames.core.registry import builtin_names, load_scenario, run, validate
 from uavgames.errors import ScenarioError
-from uavgames.io.scenario import builtin_names, load_scenario, validate
-from uavgames.core.registry import run
 
 
 @pytest.fixture(scope="module", params=["single-circle", "single-figure8"])
@@ -113,8 +112,8 @@ def test_formation_schema_errors():
 
 
 def test_tiny_seed_form_delay_is_refused():
-    from uavgames.errors import DelayError
     from uavgames.delay import simulate_dde
+    from uavgames.errors import DelayError
 
     with pytest.raises(DelayError, match="exceed"):
         simulate_dde([[-1.0]], [[0.5]], 1e-7, [1.0], 60.0)

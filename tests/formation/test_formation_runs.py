@@ -4,14 +4,13 @@ import numpy as np
 import pytest
 
 from uavgames.control.trajectory import SeedPath
+from uavgames.core.registry import load_scenario, run
 from uavgames.formation.consensus import Formation, consensus_errors_agent, formation_force
 from uavgames.formation.law import FormationLaw
 from uavgames.formation.links import DelaySpec, LossSpec
 from uavgames.graphs import Digraph
-from uavgames.io.scenario import load_scenario
 from uavgames.models.layout import N_STATE, POS, POSVEL, VEL
 from uavgames.models.quadrotor import QuadrotorParams
-from uavgames.core.registry import run
 
 P = QuadrotorParams()
 

@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+
 from delay_oracles import (  # tests/delay_oracles.py (tests/ is on pytest's pythonpath)
     SEED_GRAPHS,
     assert_same_roots,
 )
-
 from uavgames.control.backstepping import BacksteppingGains, error_matrix
 from uavgames.errors import GraphError, ShapeError
 from uavgames.formation.matrices import (

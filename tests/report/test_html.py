@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 from matplotlib.figure import Figure
 
+from uavgames.core.registry import load_scenario, run
 from uavgames.models.layout import N_STATE, POS
 from uavgames.report.html import VERDICTS, ReportSection, render_report, write_report
 from uavgames.report.plotly_paths import path3d_figure
@@ -196,9 +197,6 @@ def test_path3d_figure_traces_and_decimation():
 
 
 def test_report_renders_in_headless_chromium(tmp_path):
-    from uavgames.core.registry import run
-    from uavgames.io.scenario import load_scenario
-
     result = run(load_scenario("single-circle", ["sim.t_final=2"])).sim  # a real (short) SimResult
     png = make_png(tmp_path / "path.png", "single-circle")
     section = ReportSection("single-circle", "single-circle, 2 s", pngs=(png,),
