@@ -30,6 +30,19 @@ _EPS = np.finfo(float).eps
 # =============================================================================
 # input checks
 # =============================================================================
+
+def _one_float(value: Any, not_a_number: Exception, not_scalar: str) -> float:
+    """``value`` as one float; raise ``not_a_number`` if it is no number, a ShapeError
+    (``not_scalar`` formatted with ``shape``) if it holds more or fewer than one."""
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise not_a_number from exc
+    if arr.size != 1:
+        raise ShapeError(not_scalar.format(shape=arr.shape))
+    return float(arr.reshape(()))
+
+
 def validate_tau(tau: Any, name: str = "tau") -> float:
     """Check one time delay and return it as a float.
 
@@ -52,13 +65,8 @@ def validate_tau(tau: Any, name: str = "tau") -> float:
     ShapeError
         ``tau`` holds more (or fewer) than one value.
     """
-    try:
-        arr = np.asarray(tau, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise DelayError(f"{name} must be a number of seconds, got {tau!r}; pass a finite value >= 0.") from exc
-    if arr.size != 1:
-        raise ShapeError(f"{name} must be a scalar delay, got an array with shape {arr.shape}; pass one value.")
-    t = float(arr.reshape(()))
+    t = _one_float(tau, DelayError(f"{name} must be a number of seconds, got {tau!r}; pass a finite value >= 0."),
+                   f"{name} must be a scalar delay, got an array with shape {{shape}}; pass one value.")
     if math.isnan(t):
         raise DelayError(f"{name} is NaN; pass a finite delay >= 0 in seconds.")
     if math.isinf(t):
@@ -71,13 +79,8 @@ def validate_tau(tau: Any, name: str = "tau") -> float:
 
 
 def _as_real_scalar(name: str, value: Any) -> float:
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise ShapeError(f"{name} must be a real number, got {value!r}.") from exc
-    if arr.size != 1:
-        raise ShapeError(f"{name} must be a scalar, got an array with shape {arr.shape}.")
-    v = float(arr.reshape(()))
+    v = _one_float(value, ShapeError(f"{name} must be a real number, got {value!r}."),
+                   f"{name} must be a scalar, got an array with shape {{shape}}.")
     if not math.isfinite(v):
         raise NotFiniteError(f"{name} must be finite, got {v}; pass a finite number.")
     return v

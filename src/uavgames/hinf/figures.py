@@ -53,6 +53,17 @@ def _gain_history(ax, designs, attr: str, labels: list[str]) -> None:
     ax.grid(True, alpha=0.3)
 
 
+def _gain_figure(designs, attr: str, labels: list[str], ylabel: str, title: str) -> Figure:
+    """Entries of each design's gain ``attr`` per iteration (Figs 22-24)."""
+    fig = Figure(figsize=(8, 4.8), layout="constrained")
+    ax = fig.add_subplot()
+    _gain_history(ax, designs, attr, labels)
+    ax.set_ylabel(ylabel)
+    ax.legend(ncol=4, fontsize=7, loc="upper right")
+    fig.suptitle(title)
+    return fig
+
+
 def write_f16_figures(run: F16Run, out_dir: str | os.PathLike) -> list[Path]:
     """Write the six PNGs of ``run`` to ``out_dir`` and return their paths."""
     out = Path(out_dir)
@@ -64,29 +75,14 @@ def write_f16_figures(run: F16Run, out_dir: str | os.PathLike) -> list[Path]:
                                 "Fig. 21: Nash OPFB gains (4.30), worst-case disturbance d = N y (4.31)"),
                        out / "fig21_nash_worst_case.png"))
 
-    fig = Figure(figsize=(8, 4.8), layout="constrained")
-    ax = fig.add_subplot()
-    _gain_history(ax, [run.alg1, run.alg2], "K", ["Alg. 1", "Alg. 2"])
-    ax.set_ylabel("entries of K_o = F_k C+")
-    ax.legend(ncol=4, fontsize=7, loc="upper right")
-    fig.suptitle("Fig. 22: convergence of K_o, Algorithm 1 (solid) and Algorithm 2 (dashed)")
-    paths.append(_save(fig, out / "fig22_alg1_alg2_K.png"))
-
-    fig = Figure(figsize=(8, 4.8), layout="constrained")
-    ax = fig.add_subplot()
-    _gain_history(ax, [run.alg1], "N", ["Alg. 1"])
-    ax.set_ylabel("entries of N_o = N_k C+")
-    ax.legend(ncol=4, fontsize=7, loc="upper right")
-    fig.suptitle("Fig. 23: convergence of N_o, Algorithm 1")
-    paths.append(_save(fig, out / "fig23_alg1_N.png"))
-
-    fig = Figure(figsize=(8, 4.8), layout="constrained")
-    ax = fig.add_subplot()
-    _gain_history(ax, [run.alg3], "K", ["Alg. 3"])
-    ax.set_ylabel("entries of K_o = F_(k+1) C+")
-    ax.legend(ncol=4, fontsize=7, loc="upper right")
-    fig.suptitle(f"Fig. 24: convergence of K_o, Algorithm 3 (data only, {run.alg3.extras['n_groups']} groups)")
-    paths.append(_save(fig, out / "fig24_alg3_K.png"))
+    paths.append(_save(_gain_figure([run.alg1, run.alg2], "K", ["Alg. 1", "Alg. 2"], "entries of K_o = F_k C+",
+                                    "Fig. 22: convergence of K_o, Algorithm 1 (solid) and Algorithm 2 (dashed)"),
+                       out / "fig22_alg1_alg2_K.png"))
+    paths.append(_save(_gain_figure([run.alg1], "N", ["Alg. 1"], "entries of N_o = N_k C+",
+                                    "Fig. 23: convergence of N_o, Algorithm 1"), out / "fig23_alg1_N.png"))
+    paths.append(_save(_gain_figure([run.alg3], "K", ["Alg. 3"], "entries of K_o = F_(k+1) C+",
+                                    f"Fig. 24: convergence of K_o, Algorithm 3 (data only, "
+                                    f"{run.alg3.extras['n_groups']} groups)"), out / "fig24_alg3_K.png"))
 
     fig = Figure(figsize=(8, 7), layout="constrained")
     ax1, ax2 = fig.subplots(2, 1)

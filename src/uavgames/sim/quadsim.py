@@ -381,8 +381,7 @@ def _run(
                    "the others ran on (stop_on='all')")
     out = buf.truncate(k_last + 1)
     return SimResult(
-        t=out.t, states=out.states, pos_ref=out.pos_ref, vel_ref=out.vel_ref, force_des=out.force_des,
-        euler_des=out.euler_des, thrust=out.thrust, torque=out.torque, rotor_speed=out.rotor_speed,
+        **vars(out),  # the time series, one buffer per SimResult array field
         exit_reason=exit_reason, message=message, dt=cfg.dt, control_dt=cfg.control_dt,
         agent_exit=np.atleast_1d(agent_exit).astype(str), agent_t_end=np.atleast_1d(agent_t_end),
     )
