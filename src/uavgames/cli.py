@@ -21,7 +21,7 @@ from rich.console import Console
 from rich.markup import escape
 from rich.table import Table
 
-from uavgames.core.cli import emit_json, error_boundary, progress_bar, show_progress
+from uavgames.core.cli import emit_json, error_boundary, progress_bar
 from uavgames.core.registry import all_kinds, builtin_names, get_kind, load_scenario
 from uavgames.core.verdict import HOLDS
 from uavgames.formation.cli import analyze as formation_analyze
@@ -52,13 +52,14 @@ def run(
     out: Optional[Path] = typer.Option(None, "--out", help="Output folder (default: ./out/<scenario name>)."),
     set_: list[str] = typer.Option([], "--set", help="Override a field: dotted.key=value (value parsed as YAML)."),
     as_json: bool = typer.Option(False, "--json", help="Print one JSON object (scenario, exit_reason, metrics, outputs)."),
+    quiet: bool = typer.Option(False, "--quiet", help="No progress output (off a terminal: a line every few seconds)."),
 ) -> None:
     """Run a scenario of any kind and write its MCAP log, figures and summary."""
     with error_boundary(as_json):
         scn = load_scenario(scenario, set_)
         kind = get_kind(scn.kind)
         out_dir = out if out is not None else Path("out") / scn.name
-        with progress_bar(show_progress(as_json), scn.name) as cb:
+        with progress_bar(scn.name, as_json=as_json, quiet=quiet) as cb:
             result = kind.run(scn, progress=cb)
         outputs = [str(p) for p in kind.write(result, out_dir)]
     summary = {**result.to_dict(), "outputs": outputs}
@@ -88,10 +89,11 @@ def reproduce(
     only: list[str] = typer.Option([], "--only", help="Run only this experiment (repeatable)."),
     out: Optional[Path] = typer.Option(None, "--out", help="Also write report.html (and each run's files) here."),
     as_json: bool = typer.Option(False, "--json", help="Print one JSON object with the rows."),
+    quiet: bool = typer.Option(False, "--quiet", help="No progress output (off a terminal: a line every few seconds)."),
 ) -> None:
     """Run the seed experiments implemented so far and print seed vs ours with verdicts."""
     with error_boundary(as_json):
-        with progress_bar(show_progress(as_json), "reproduce") as cb:
+        with progress_bar("reproduce", as_json=as_json, quiet=quiet) as cb:
             rows = run_rows(only or None, progress=cb)
         report = write_report_dir(rows, out) if out is not None else None
     if as_json:

@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
-from typing import Annotated, Literal
+from typing import Literal
 
-from pydantic import Field, model_validator
+from pydantic import model_validator
 
-from uavgames.core.schema import FiniteFloat, Model, NonNegFloat, PosFloat, Probability, ScenarioHeader, Vec3
+from uavgames.core.schema import (Bool, FiniteFloat, Model, NonNegFloat, NonNegInt, PosFloat, Probability, ScenarioHeader,
+                                  Vec3, no_effect)
 from uavgames.formation.build import BuiltFormation, build_formation
 from uavgames.single.schema import GainsConfig, SimSettings, TrajectoryConfig, VehicleConfig
 
@@ -35,7 +36,11 @@ class DelayConfig(Model):
     def _square(self) -> "DelayConfig":
         if self.per_link is not None and any(len(r) != len(self.per_link) for r in self.per_link):
             raise ValueError(f"per_link must be a square N x N matrix of delays tau_ij; row lengths "
-                             f"{[len(r) for r in self.per_link]}")
+                             f"{[len(r) for r in self.per_link][:10]}")
+        uses = {"constant": ("tau",), "per-link": ("per_link", "leader"), "sinusoid": ("tau", "amplitude", "period")}
+        unused = tuple(f for f in ("tau", "per_link", "leader", "amplitude", "period") if f not in uses[self.kind])
+        no_effect(self, unused, "links.delay.", f"with links.delay.kind: {self.kind} (constant uses tau; per-link "
+                  "uses per_link and leader; sinusoid uses tau, amplitude and period)")
         return self
 
 
@@ -49,6 +54,14 @@ class LossConfig(Model):
     loss_good: Probability = 0.0
     loss_bad: Probability = 1.0
 
+    @model_validator(mode="after")
+    def _used(self) -> "LossConfig":
+        uses = {"none": (), "bernoulli": ("p",), "gilbert-elliott": ("p_gb", "p_bg", "loss_good", "loss_bad")}
+        unused = tuple(f for f in ("p", "p_gb", "p_bg", "loss_good", "loss_bad") if f not in uses[self.kind])
+        no_effect(self, unused, "links.loss.", f"with links.loss.kind: {self.kind} (bernoulli uses p; "
+                  "gilbert-elliott uses p_gb, p_bg, loss_good and loss_bad)")
+        return self
+
 
 class LinksConfig(Model):
     """Communication model of the physical (per-link) formation simulation."""
@@ -57,13 +70,20 @@ class LinksConfig(Model):
     loss: LossConfig = LossConfig()
     packet_period: PosFloat | None = None
     leader_accel: Literal["all", "pinned", "none"] = "all"
-    seed: Annotated[int, Field(ge=0)] = 0
+    seed: NonNegInt = 0
+
+    @model_validator(mode="after")
+    def _seed_used(self) -> "LinksConfig":
+        if self.loss.kind == "none" and self.delay.kind != "sinusoid":
+            no_effect(self, ("seed",), "links.", "without random packet loss or a sinusoid delay (the seed draws "
+                      "the losses and the delay phases)")
+        return self
 
 
 class SeedFormConfig(Model):
     """Also simulate the seed's linear error equation (2.48) or (2.52) with delay ``tau``."""
 
-    enabled: bool = False
+    enabled: Bool = False
     form: Literal["retarded", "distributed"] = "retarded"
     beta: FiniteFloat = 1.0
     tau: NonNegFloat = 0.0
@@ -96,7 +116,7 @@ class FormationScenario(ScenarioHeader):
         n = len(self.graph.adjacency)
         if any(len(r) != n for r in self.graph.adjacency):
             raise ValueError(f"graph.adjacency must be square N x N; rows have lengths "
-                             f"{[len(r) for r in self.graph.adjacency]}")
+                             f"{[len(r) for r in self.graph.adjacency][:10]}")
         if len(self.graph.pinning) != n:
             raise ValueError(f"graph.pinning needs {n} entries (one g_i per follower), got {len(self.graph.pinning)}")
         off = self.offsets

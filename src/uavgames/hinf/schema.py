@@ -6,9 +6,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Annotated, Literal, Optional
 
-from pydantic import Field
+from pydantic import Field, model_validator
 
-from uavgames.core.schema import Matrix, Model, PosFloat, ScenarioHeader
+from uavgames.core.schema import Int, Matrix, Model, NonNegInt, PosFloat, PosInt, ScenarioHeader
 from uavgames.hinf.learning import min_data_groups
 
 __all__ = ["HinfScenario", "F16Study", "LearningConfig", "AlgorithmConfig", "PlantFile"]
@@ -18,18 +18,18 @@ class LearningConfig(Model):
     """Data collection and learner settings for Algorithms 3-4 (defaults are plant-independent)."""
 
     T: PosFloat = 0.1
-    n_groups: Optional[Annotated[int, Field(ge=1)]] = None
-    steps: Annotated[int, Field(ge=2, multiple_of=2)] = 100
+    n_groups: Optional[PosInt] = None
+    steps: Annotated[PosInt, Field(ge=2, multiple_of=2)] = 100
     noise: PosFloat = 1.0
     disturbance_noise: PosFloat = 1.0
-    n_sines: Annotated[int, Field(ge=1)] = 8
+    n_sines: PosInt = 8
     w_min: PosFloat = 0.1
     w_max: PosFloat = 30.0
-    seed: int = 0
+    seed: Int = 0
     k: PosFloat = 1.0
-    n_blocks: Optional[Annotated[int, Field(ge=1)]] = None
+    n_blocks: Optional[PosInt] = None
     tol: PosFloat = 1e-10
-    max_iter: Annotated[int, Field(ge=1)] = 50
+    max_iter: PosInt = 50
 
     def groups_for(self, n: int, m: int, p: int) -> int:
         """``n_groups`` or, when unset, twice the minimum n(n+1)/2 + np + nm (Remark 15)."""
@@ -41,7 +41,7 @@ class AlgorithmConfig(Model):
 
     variant: Literal["seed", "newton"] = "seed"
     tol: PosFloat = 1e-12
-    max_iter: Annotated[int, Field(ge=1)] = 200
+    max_iter: PosInt = 200
 
 
 class PlantFile(Model):
@@ -78,7 +78,14 @@ class HinfScenario(ScenarioHeader):
     kind: Literal["hinf"]
     t_final: PosFloat = 10.0
     dt: PosFloat = 0.01
-    seed: Annotated[int, Field(ge=0)] = 0
+    seed: NonNegInt = 0
+
+    @model_validator(mode="after")
+    def _steps(self) -> "HinfScenario":
+        if not self.dt <= self.t_final / 10:
+            raise ValueError(f"dt = {self.dt:g} s leaves fewer than 10 samples in t_final = {self.t_final:g} s; "
+                             "the response figures need dt <= t_final / 10")
+        return self
 
     def to_domain(self) -> F16Study:
         return F16Study(t_final=self.t_final, dt=self.dt, seed=self.seed)

@@ -3,12 +3,14 @@ vehicle / gains / trajectory / sim blocks that every quadrotor kind reuses."""
 
 from __future__ import annotations
 
-from typing import Annotated, Literal
+from typing import Literal
 
-from pydantic import Field, model_validator
+from pydantic import model_validator
 
 from uavgames.single.build import Built, build
-from uavgames.core.schema import FiniteFloat, Model, NonNegFloat, NonNegVec3, PosFloat, PosVec3, ScenarioHeader, Vec3
+from uavgames.constants import G
+from uavgames.core.schema import (FiniteFloat, Model, NonNegFloat, NonNegVec3, PosFloat, PosVec3, ScenarioHeader, Vec3,
+                                  no_effect)
 
 __all__ = ["VehicleConfig", "PIDConfig", "GainsConfig", "TrajectoryConfig", "InitialConfig", "SimSettings",
            "SingleScenario"]
@@ -22,7 +24,17 @@ class VehicleConfig(Model):
     k_thrust: PosFloat = 8e-6
     d_drag: PosFloat = 2e-7
     inertia: PosVec3 = (2.24e-3, 2.99e-3, 4.80e-3)
-    omega_max: Annotated[float, Field(gt=0)] | None = None
+    omega_max: PosFloat | None = None
+
+    @model_validator(mode="after")
+    def _can_lift(self) -> "VehicleConfig":
+        if self.omega_max is not None:
+            lift, weight = 4.0 * self.k_thrust * self.omega_max**2, self.mass * G
+            if not lift > weight:
+                raise ValueError(f"the vehicle cannot lift itself: 4 k omega_max^2 = {lift:.4g} N is not above its "
+                                 f"weight m g = {weight:.4g} N (2.20); raise omega_max above "
+                                 f"{(weight / (4.0 * self.k_thrust)) ** 0.5:.1f} rad/s or lower the mass")
+        return self
 
 
 class PIDConfig(Model):
@@ -58,6 +70,15 @@ class TrajectoryConfig(Model):
 
     @model_validator(mode="after")
     def _times(self) -> "TrajectoryConfig":
+        path = ("radius", "omega", "ramp_start", "track_start", "loops")
+        takeoff = ("takeoff_from", "takeoff_duration")
+        if self.kind == "hover":
+            no_effect(self, path + takeoff, "", "with kind: hover (circle and figure8 use the path fields, "
+                      "takeoff uses takeoff_from and takeoff_duration)")
+        elif self.kind == "takeoff":
+            no_effect(self, path, "", "with kind: takeoff (circle and figure8 use them)")
+        else:
+            no_effect(self, takeoff, "", f"with kind: {self.kind} (kind: takeoff uses them)")
         if self.kind in ("circle", "figure8") and not self.track_start > self.ramp_start:
             raise ValueError(f"track_start ({self.track_start}) must be later than ramp_start ({self.ramp_start})")
         return self
