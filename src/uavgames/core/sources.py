@@ -8,6 +8,7 @@ and the field, e.g. ``scenario 'x.yaml': field 'sim.dt': Input should be greater
 from __future__ import annotations
 
 import copy
+import re
 import reprlib
 from pathlib import Path
 from typing import Any, Callable, Iterable, TypeVar
@@ -88,6 +89,16 @@ class _StrictLoader(yaml.SafeLoader):
                     key_node.start_mark)
             seen[key] = key_node.start_mark.line
         return super().construct_mapping(node, deep=deep)
+
+
+#: YAML 1.2 floats: PyYAML (YAML 1.1) reads ``8e-6`` (no dot) as a *string*; with strict number
+#: fields that would reject the way everybody writes small constants, so the loader reads them as floats.
+_FLOAT_1_2 = re.compile(r"""^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
+    |[-+]?(?:[0-9][0-9_]*)(?:[eE][-+]?[0-9]+)
+    |[-+]?\.[0-9_]+(?:[eE][-+]?[0-9]+)?
+    |[-+]?\.(?:inf|Inf|INF)
+    |\.(?:nan|NaN|NAN))$""", re.X)
+_StrictLoader.add_implicit_resolver("tag:yaml.org,2002:float", _FLOAT_1_2, list("-+0123456789."))
 
 
 def _expanded_size(node, memo: dict) -> int:
