@@ -88,3 +88,29 @@ class NotPersistentlyExcitingError(RankDeficientError):
 class LinkModelError(UavgamesError, ValueError):
     """A communication-link specification (packet loss, delay model, leader
     acceleration policy) is invalid."""
+
+
+class OutputError(UavgamesError, OSError):
+    """An output folder or file cannot be used: ``--out`` is a file, lies under a file, is
+    read-only or not writable, the disk filled up while writing, or a file name would
+    leave the output folder."""
+
+
+class OutputInUseError(OutputError):
+    """The output folder is locked by another running ``uavgames run`` (its lock file is held)."""
+
+
+class BudgetError(UavgamesError, ValueError):
+    """A problem is larger than the documented budget (memory of the stored samples, or
+    integration steps); the message gives the estimate, the budget and what to change."""
+
+
+class AnalysisError(UavgamesError, RuntimeError):
+    """An internal inconsistency between verdicts of one analysis, e.g. a delay margin that
+    says "stable for every delay" next to roots that are not stable at the analysed delay;
+    raised instead of printing contradicting answers (a bug to report, not an input error)."""
+
+
+class ParameterError(UavgamesError, ValueError):
+    """A parameter of a public function is out of its domain (a negative duration, an unknown
+    variant, a count below 1, ...); the message says which and what is allowed."""

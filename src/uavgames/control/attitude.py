@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from uavgames.errors import ShapeError
+from uavgames.errors import ParameterError, ShapeError
 from uavgames.models.quadrotor import QuadrotorParams, body_rates_from_euler_rates
 
 #: Mixing matrix of (2.16): rows Omega_1..4, columns (Omega_h + dOmega_net, dphi, dtheta, dpsi).
@@ -43,7 +43,7 @@ def _gain3(name: str, v) -> tuple[float, float, float]:
     if a.shape != (3,):
         raise ShapeError(f"attitude PID gain {name} needs 3 entries (roll, pitch, yaw); got {a.size}")
     if not np.all(np.isfinite(a)) or np.any(a < 0):
-        raise ValueError(f"attitude PID gain {name} must be finite and >= 0; got {a.tolist()}")
+        raise ParameterError(f"attitude PID gain {name} must be finite and >= 0; got {a.tolist()}")
     return tuple(a.tolist())
 
 

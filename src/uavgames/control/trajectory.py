@@ -22,6 +22,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from uavgames.errors import ParameterError
+
 
 def _t(t) -> np.ndarray:
     return np.asarray(t, dtype=float)
@@ -58,7 +60,7 @@ class Takeoff:
 
     def __post_init__(self) -> None:
         if not self.duration > 0:
-            raise ValueError(f"take-off duration must be > 0 s, got {self.duration}")
+            raise ParameterError(f"take-off duration must be > 0 s, got {self.duration}")
 
     @property
     def t_end(self) -> float:
@@ -114,11 +116,11 @@ class SeedPath:
 
     def __post_init__(self) -> None:
         if self.shape not in ("circle", "figure8"):
-            raise ValueError(f"shape must be 'circle' or 'figure8', got {self.shape!r}")
+            raise ParameterError(f"shape must be 'circle' or 'figure8', got {self.shape!r}")
         if not (self.omega > 0 and self.radius > 0 and self.loops > 0):
-            raise ValueError("radius, omega and loops must be > 0")
+            raise ParameterError("radius, omega and loops must be > 0")
         if not self.track_start > self.ramp_start:
-            raise ValueError(f"track_start ({self.track_start}) must be later than ramp_start ({self.ramp_start})")
+            raise ParameterError(f"track_start ({self.track_start}) must be later than ramp_start ({self.ramp_start})")
 
     @property
     def period(self) -> float:

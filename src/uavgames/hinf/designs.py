@@ -21,7 +21,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from uavgames.core.arrays import readonly
-from uavgames.errors import ConvergenceError, LyapunovError, NotStabilizingError, RiccatiError
+from uavgames.errors import ConvergenceError, LyapunovError, NotStabilizingError, ParameterError, RiccatiError
 from uavgames.hinf.certificate import certify
 from uavgames.hinf.gamma_star import gamma_star_gare
 from uavgames.hinf.plant import HinfPlant
@@ -230,7 +230,7 @@ def alg1(plant: HinfPlant, F0: ArrayLike | None = None, *, variant: str = "seed"
         Not converged within ``max_iter``.
     """
     if variant not in ALG1_VARIANTS:
-        raise ValueError(f"alg1: variant must be one of {ALG1_VARIANTS}, got {variant!r}")
+        raise ParameterError(f"alg1: variant must be one of {ALG1_VARIANTS}, got {variant!r}")
     A, B, D, Q, R, g = plant.A, plant.B, plant.D, plant.Q, plant.R, plant.gamma
     half = 0.5 if variant == "seed" else 1.0
 

@@ -25,15 +25,17 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from uavgames.constants import G
-from uavgames.errors import NotFiniteError, ShapeError
+from uavgames.errors import NotFiniteError, ParameterError, ShapeError
 from uavgames.models.layout import EULER, N_STATE, OMEGA, PHI, POS, PSI, THETA, VEL, VX, VY, VZ
-from uavgames.models.layout import P as P_, Q as Q_, R as R_
+from uavgames.models.layout import P as P_
+from uavgames.models.layout import Q as Q_
+from uavgames.models.layout import R as R_
 
 
 def _positive(name: str, value: float) -> float:
     value = float(value)
     if not np.isfinite(value) or value <= 0.0:
-        raise ValueError(f"{name} must be a positive finite number, got {value!r}")
+        raise ParameterError(f"{name} must be a positive finite number, got {value!r}")
     return value
 
 
@@ -81,7 +83,7 @@ class QuadrotorParams:
             _positive(f"inertia[{i}]", v)
         object.__setattr__(self, "inertia", inertia)
         if not (float(self.omega_max) > 0.0) or np.isnan(self.omega_max):
-            raise ValueError(f"omega_max must be > 0 (inf allowed), got {self.omega_max!r}")
+            raise ParameterError(f"omega_max must be > 0 (inf allowed), got {self.omega_max!r}")
 
     @property
     def weight(self) -> float:

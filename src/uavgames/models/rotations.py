@@ -23,6 +23,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from uavgames.errors import ShapeError
+
 __all__ = [
     "euler_to_rotation",
     "euler_to_quat",
@@ -34,7 +36,7 @@ __all__ = [
 def _as_last(a, n: int, name: str) -> np.ndarray:
     arr = np.asarray(a, dtype=float)
     if arr.ndim == 0 or arr.shape[-1] != n:
-        raise ValueError(f"{name} must have shape (..., {n}), got {arr.shape}")
+        raise ShapeError(f"{name} must have shape (..., {n}), got {arr.shape}")
     return arr
 
 

@@ -30,6 +30,7 @@ import plotly.offline
 
 from uavgames import __version__
 from uavgames.core.jsonio import dumps
+from uavgames.errors import ParameterError
 
 __all__ = ["ReportSection", "write_report", "render_report", "VERDICTS"]
 
@@ -136,7 +137,7 @@ def _script_json(v: Any) -> str:
 def _png_uri(path: Path) -> str:
     data = Path(path).read_bytes()
     if not data.startswith(_PNG_SIGNATURE):
-        raise ValueError(f"write_report: {path} is not a PNG file")
+        raise ParameterError(f"write_report: {path} is not a PNG file")
     return "data:image/png;base64," + base64.b64encode(data).decode("ascii")
 
 
@@ -144,10 +145,10 @@ def _check_sections(sections: Sequence[ReportSection]) -> None:
     seen: set[str] = set()
     for s in sections:
         if not _ID_RE.match(s.id) or s.id in _RESERVED_IDS or s.id.startswith("plotly-"):
-            raise ValueError(f"write_report: bad section id {s.id!r} (letters, digits, _.:- from a letter; "
+            raise ParameterError(f"write_report: bad section id {s.id!r} (letters, digits, _.:- from a letter; "
                              f"not 'plotly-*' or one of {sorted(_RESERVED_IDS)})")
         if s.id in seen:
-            raise ValueError(f"write_report: duplicate section id {s.id!r}")
+            raise ParameterError(f"write_report: duplicate section id {s.id!r}")
         seen.add(s.id)
 
 
@@ -159,13 +160,13 @@ def _table(rows: list[Mapping], section_ids: set[str], seed_label: str) -> list[
     for i, r in enumerate(rows):
         missing = [k for k in _COLUMNS if k not in r]
         if missing:
-            raise ValueError(f"write_report: row {i} lacks {missing}")
+            raise ParameterError(f"write_report: row {i} lacks {missing}")
         verdict = str(getattr(r["verdict"], "value", r["verdict"]))
         if verdict not in VERDICTS:
-            raise ValueError(f"write_report: row {i} verdict {verdict!r} is not one of {sorted(VERDICTS)}")
+            raise ParameterError(f"write_report: row {i} verdict {verdict!r} is not one of {sorted(VERDICTS)}")
         sec = r.get("section")
         if sec is not None and sec not in section_ids:
-            raise ValueError(f"write_report: row {i} links to section {sec!r}, which is not given")
+            raise ParameterError(f"write_report: row {i} links to section {sec!r}, which is not given")
         exp = f'<a href="#{_e(sec)}">{_e(r["experiment"])}</a>' if sec is not None else _e(r["experiment"])
         eq = [_e(r.get("equation") or "")] if with_eq else []
         cells = [exp, *eq] + [_e(r[k]) for k in ("seed", "ours", "check")]

@@ -6,6 +6,7 @@ import numpy as np
 import plotly.colors
 import plotly.graph_objects as go
 
+from uavgames.errors import ParameterError
 from uavgames.models.layout import NAMES, POS, X, Y, Z
 from uavgames.sim.result import SimResult
 
@@ -53,14 +54,14 @@ def path3d_figure(result: SimResult, names: list[str] | None = None, title: str 
     """
 
     if max_points < 2:
-        raise ValueError("path3d_figure: max_points must be at least 2")
+        raise ParameterError("path3d_figure: max_points must be at least 2")
     pos = np.asarray(result.position, dtype=float)
     ref = np.asarray(result.pos_ref, dtype=float)
     valid = np.asarray(result.valid, dtype=bool)
     n = pos.shape[1]
     labels = list(names) if names is not None else [f"UAV {j + 1}" for j in range(n)]
     if len(labels) != n:
-        raise ValueError(f"path3d_figure: {len(labels)} names for {n} agents")
+        raise ParameterError(f"path3d_figure: {len(labels)} names for {n} agents")
     palette = plotly.colors.qualitative.Plotly
     fig = go.Figure()
     for j in range(n):
