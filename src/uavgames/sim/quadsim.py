@@ -17,71 +17,28 @@ path.
 
 from __future__ import annotations
 
+import math
+import time
 from dataclasses import dataclass
-from typing import Callable, Protocol
+from typing import Callable
 
 import numpy as np
 
 from uavgames.control.attitude import AttitudePID, AttitudeState, attitude_control
-from uavgames.control.backstepping import BacksteppingGains, desired_force
+from uavgames.control.backstepping import BacksteppingGains
 from uavgames.control.inversion import desired_attitude, feasible_force
-from uavgames.errors import RateError, ShapeError
+from uavgames.errors import NotFiniteError, RateError, ShapeError
 from uavgames.models.layout import EULER, N_STATE, OMEGA, PHI, POS, THETA, VEL
 from uavgames.models.quadrotor import QuadrotorParams, check_state, dynamics, rotor_wrench
+from uavgames.sim.guard import FLUSH_SAMPLES, FLUSH_SECONDS, SampleSink, StopSignal, check_budget
 from uavgames.sim.integrate import INTEGRATORS, whole_multiple
+from uavgames.sim.laws import ForceLaw, OffsetReference, Reference, TrackingLaw, check_law_output
 from uavgames.sim.result import ExitReason, SimResult
 
+__all__ = ["SimConfig", "simulate", "simulate_law", "simulate_per_agent", "Reference", "OffsetReference",
+           "ForceLaw", "TrackingLaw", "Progress"]
+
 Progress = Callable[[float], None]
-
-
-class Reference(Protocol):
-    """Anything called as ``ref(t)`` returning ``(pos, vel, acc, yaw)`` with shapes
-    (N, 3), (N, 3), (N, 3), (N,) for N agents (or (3,)... and () for one)."""
-
-    def __call__(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]: ...
-
-
-@dataclass(frozen=True)
-class OffsetReference:
-    """Every agent follows ``traj`` shifted by its own constant offset.
-
-    Parameters
-    ----------
-    traj : trajectory from :mod:`uavgames.control.trajectory`
-    offsets : (N, 3) array
-        Per-agent offsets [m] (zeros for a single agent).
-    """
-
-    traj: object
-    offsets: np.ndarray
-
-    def __post_init__(self) -> None:
-        off = np.atleast_2d(np.asarray(self.offsets, dtype=float))
-        if off.ndim != 2 or off.shape[1] != 3:
-            raise ShapeError(f"offsets must have shape (N, 3), got {np.shape(self.offsets)}")
-        object.__setattr__(self, "offsets", off)
-
-    @property
-    def t_end(self) -> float:
-        return float(getattr(self.traj, "t_end", 0.0))
-
-    def __call__(self, t: float):
-        p, v, a = self.traj(t)
-        n = self.offsets.shape[0]
-        yaw = np.full(n, float(getattr(self.traj, "yaw", 0.0)))
-        return p + self.offsets, np.broadcast_to(v, (n, 3)).copy(), np.broadcast_to(a, (n, 3)).copy(), yaw
-
-    def sample(self, times: np.ndarray):
-        """Reference at all ``times`` (K,) at once: arrays (K, N, 3) x 3 and (K, N)."""
-        p, v, a = self.traj(np.asarray(times, dtype=float))
-        k, n = p.shape[0], self.offsets.shape[0]
-        yaw = np.full((k, n), float(getattr(self.traj, "yaw", 0.0)))
-        return (p[:, None, :] + self.offsets, np.repeat(v[:, None, :], n, axis=1),
-                np.repeat(a[:, None, :], n, axis=1), yaw)
-
-    def agent(self, i: int) -> "OffsetReference":
-        """Reference of agent ``i`` alone (used by the per-agent path)."""
-        return OffsetReference(self.traj, self.offsets[i : i + 1])
 
 
 @dataclass(frozen=True)
@@ -162,6 +119,10 @@ def _ideal_dynamics(x: np.ndarray, mu: np.ndarray, tau: np.ndarray, params: Quad
     return dx
 
 
+#: SimResult arrays that hold the commands of a sample (held for retired agents, ZOH after a divergence)
+_COMMANDS = ("force_des", "euler_des", "thrust", "torque", "rotor_speed")
+
+
 @dataclass
 class _Buffers:
     t: np.ndarray
@@ -181,8 +142,31 @@ class _Buffers:
 
         return cls(np.full(k, np.nan), z(N_STATE), z(3), z(3), z(3), z(3), z(), z(3), z(4))
 
+    def rows(self, k0: int, k1: int) -> "_Buffers":
+        """Samples ``k0 <= k < k1`` (views)."""
+        return _Buffers(*(getattr(self, f)[k0:k1] for f in self.__dataclass_fields__))
+
     def truncate(self, k: int) -> "_Buffers":
-        return _Buffers(*(getattr(self, f)[:k] for f in self.__dataclass_fields__))
+        return self.rows(0, k)
+
+
+class _Streamer:
+    """Hands the completed samples to a sink: at least every FLUSH_SECONDS of wall time, at most
+    FLUSH_SAMPLES at a time (no-op without a sink)."""
+
+    def __init__(self, sink: SampleSink | None, buf: _Buffers) -> None:
+        self.sink, self.buf, self.sent, self.last = sink, buf, 0, time.monotonic()
+
+    def due(self, k: int) -> None:
+        """Samples before ``k`` are complete; send them if it is time."""
+        if self.sink is not None and (k - self.sent >= FLUSH_SAMPLES or time.monotonic() - self.last >= FLUSH_SECONDS):
+            self.flush(k)
+
+    def flush(self, k: int) -> None:
+        if self.sink is not None and k > self.sent:
+            self.sink.add(self.buf.rows(self.sent, k))
+            self.sent = k
+        self.last = time.monotonic()
 
 
 def _state_bounds(cfg: SimConfig) -> np.ndarray:
@@ -193,59 +177,32 @@ def _state_bounds(cfg: SimConfig) -> np.ndarray:
     return b
 
 
-def _bad_state(x: np.ndarray, cfg: SimConfig) -> tuple[ExitReason | None, str]:
-    """Exit reason if any agent left the valid region, with a message (slow path)."""
-    finite = np.all(np.isfinite(x), axis=-1)
-    big = (
-        (np.max(np.abs(x[..., POS]), axis=-1) > cfg.position_bound)
-        | (np.max(np.abs(x[..., VEL]), axis=-1) > cfg.velocity_bound)
-        | (np.max(np.abs(x[..., OMEGA]), axis=-1) > cfg.rate_bound)
-    )
-    diverged = ~finite | big
-    if np.any(diverged):
-        agents = np.flatnonzero(np.atleast_1d(diverged)).tolist()
-        return ExitReason.DIVERGED, f"state of agent(s) {agents} left the bounded region"
+def _agents(mask: np.ndarray) -> list[int]:
+    return np.flatnonzero(np.atleast_1d(mask)).tolist()
+
+
+def _bad_state(x: np.ndarray, cfg: SimConfig) -> tuple[ExitReason, str]:
+    """Exit reason of a state outside the valid region (the step's raw result, NaN included), with a
+    message (slow path; only called once the fast bound check failed)."""
+    nonfinite = ~np.all(np.isfinite(x), axis=-1)
+    with np.errstate(invalid="ignore"):
+        big = ~nonfinite & (
+            (np.max(np.abs(x[..., POS]), axis=-1) > cfg.position_bound)
+            | (np.max(np.abs(x[..., VEL]), axis=-1) > cfg.velocity_bound)
+            | (np.max(np.abs(x[..., OMEGA]), axis=-1) > cfg.rate_bound)
+        )
+    parts = []
+    if np.any(nonfinite):
+        parts.append(f"state of agent(s) {_agents(nonfinite)} became non-finite (the integration step overflowed)")
+    if np.any(big):
+        parts.append(f"state of agent(s) {_agents(big)} left the bounded region")
+    if parts:
+        return ExitReason.DIVERGED, "; ".join(parts)
     tilt = np.maximum(np.abs(x[..., PHI]), np.abs(x[..., THETA]))
     singular = tilt >= cfg.attitude_limit
     if np.any(singular):
-        agents = np.flatnonzero(np.atleast_1d(singular)).tolist()
-        return ExitReason.SINGULAR_ATTITUDE, f"|roll| or |pitch| of agent(s) {agents} reached pi/2"
-    return None, ""
-
-
-class ForceLaw(Protocol):
-    """Outer loop of the cascade: called once per control step, in time order,
-    with the plant states ``x`` (batch + (12,)); returns the desired force F_d
-    (batch + (3,)), the position and velocity each agent is meant to have
-    (for logging and metrics) and the commanded yaw (batch).  A law may keep
-    memory between calls (communication buffers); ``start`` is called first."""
-
-    def start(self, times: np.ndarray, batch: tuple[int, ...]) -> None: ...
-
-    def __call__(self, k: int, t: float, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]: ...
-
-
-@dataclass
-class TrackingLaw:
-    """Backstepping (2.22) of every agent on its own reference."""
-
-    reference: Reference
-    gains: BacksteppingGains
-    params: QuadrotorParams
-
-    def start(self, times: np.ndarray, batch: tuple[int, ...]) -> None:
-        self._batch = batch
-        self._sampled = self.reference.sample(times) if hasattr(self.reference, "sample") else None
-
-    def __call__(self, k: int, t: float, x: np.ndarray):
-        batch = self._batch
-        if self._sampled is not None:  # whole reference at once: one vectorised call
-            pos_d, vel_d, acc_d, yaw_d = (a[k] for a in self._sampled)
-        else:
-            pos_d, vel_d, acc_d, yaw_d = self.reference(t)
-        pos_d, vel_d, acc_d = (np.reshape(a, batch + (3,)) for a in (pos_d, vel_d, acc_d))
-        f_d = desired_force(pos_d - x[..., POS], vel_d - x[..., VEL], acc_d, self.gains, self.params)  # (2.22)
-        return f_d, pos_d, vel_d, np.reshape(yaw_d, batch)
+        return ExitReason.SINGULAR_ATTITUDE, f"|roll| or |pitch| of agent(s) {_agents(singular)} reached pi/2"
+    return ExitReason.DIVERGED, "state left the valid region"  # not reached: the fast check failed for a reason
 
 
 def _run(
@@ -255,12 +212,15 @@ def _run(
     x0: np.ndarray,
     cfg: SimConfig,
     progress: Progress | None,
+    sink: SampleSink | None = None,
+    stop: StopSignal | None = None,
 ) -> SimResult:
     x = np.array(x0, dtype=float, copy=True)
     batch = x.shape[:-1]
     step = INTEGRATORS[cfg.integrator]
     plant = _ideal_dynamics if cfg.inner_loop == "ideal" else dynamics
     n = cfg.n_control
+    check_budget(n + 1, batch, n * cfg.substeps, cfg.control_dt, cfg.dt)
     buf = _Buffers.allocate(n + 1, batch)
     att = AttitudeState.zeros(batch)
     Tc, dt, ns = cfg.control_dt, cfg.dt, cfg.substeps
@@ -276,6 +236,9 @@ def _run(
     hover_force = np.array([0.0, 0.0, params.weight])
     times = np.arange(n + 1) * Tc
     law.start(times, batch)
+    if sink is not None:
+        sink.start(math.prod(batch), cfg.dt, cfg.control_dt)
+    stream = _Streamer(sink, buf)
 
     def retire(mask, reason: ExitReason, why: str, t_end: float) -> None:
         nonlocal first_failure
@@ -287,16 +250,36 @@ def _run(
 
     for k in range(n + 1):
         t = times[k]
-        f_d, pos_d, vel_d, yaw_d = law(k, t, x)
+        if k > 0:
+            if stop is not None and stop.is_set():
+                exit_reason, k_last = ExitReason.INTERRUPTED, k - 1
+                message = f"interrupted by {stop.reason or 'a stop request'} at t = {times[k - 1]:.4g} s"
+                break
+            stream.due(k)
+        out = law(k, t, x)
+        if k == 0:
+            check_law_output(out, batch)
+        f_d, pos_d, vel_d, yaw_d = out
         buf.t[k] = t
         buf.states[k] = x
         buf.pos_ref[k], buf.vel_ref[k], buf.force_des[k] = pos_d, vel_d, f_d
+        overflow = alive & ~np.all(np.isfinite(f_d), axis=-1)
+        if np.any(overflow):
+            why = (f"desired force of agent(s) {_agents(overflow)} is not finite at t = {t:.4g} s (the outer loop "
+                   "overflowed: gains, graph weights or errors too large)")
+            if k == 0:
+                raise NotFiniteError(why + "; nothing was simulated")
+            if not independent:
+                exit_reason, message = ExitReason.DIVERGED, why + "; the run stops at the last finite sample"
+                agent_exit[overflow] = ExitReason.DIVERGED.value
+                k_last = k - 1
+                break
+            retire(overflow, ExitReason.DIVERGED, why, float(times[k - 1]))
         infeasible = alive & ~feasible_force(f_d, params)
         if np.any(infeasible):
             if k == 0:
                 desired_attitude(f_d, yaw_d, params)  # raises SingularAttitudeError with details
-            agents = np.flatnonzero(np.atleast_1d(infeasible)).tolist()
-            why = (f"desired force of agent(s) {agents} has f_zd <= 0 at t = {t:.4g} s "
+            why = (f"desired force of agent(s) {_agents(infeasible)} has f_zd <= 0 at t = {t:.4g} s "
                    "(no attitude realises it, seed 2.10-2.12)")
             if not independent:
                 exit_reason, message = ExitReason.SINGULAR_ATTITUDE, why + "; the run stops at the last feasible sample"
@@ -327,7 +310,7 @@ def _run(
             if k == 0 or not np.any(alive):
                 k_last = k if np.any(alive) else max(k - 1, 0)
                 break
-            for name in ("force_des", "euler_des", "thrust", "torque", "rotor_speed"):
+            for name in _COMMANDS:
                 arr = getattr(buf, name)
                 dead = ~alive if arr.ndim == 1 + len(batch) else (~alive)[..., None]
                 arr[k] = np.where(dead, arr[k - 1], arr[k])  # retired agents: last commands held
@@ -345,40 +328,34 @@ def _run(
         out_of_bounds = alive & ~np.all(np.abs(x) <= bounds, axis=-1)  # also True for NaN
         if np.any(out_of_bounds):
             t_next = (k + 1) * Tc
+            x_raw = x
             # an agent whose step produced NaN/inf keeps its last finite state: no NaN is stored
             x = np.where(np.all(np.isfinite(x), axis=-1, keepdims=True), x, x_prev)
             if not independent:
-                reason, why = _bad_state(x, cfg)
+                reason, why = _bad_state(x_raw, cfg)
                 exit_reason, message = reason, f"{why} at t = {t_next:.4g} s"
                 # keep the offending state as the last sample so the user sees it
                 buf.t[k + 1] = t_next
                 buf.states[k + 1] = x
-                for name in ("pos_ref", "vel_ref", "force_des", "euler_des", "thrust", "torque", "rotor_speed"):
+                for name in ("pos_ref", "vel_ref") + _COMMANDS:
                     getattr(buf, name)[k + 1] = getattr(buf, name)[k]  # commands held (ZOH)
                 agent_exit[out_of_bounds] = reason.value
                 agent_t_end[out_of_bounds] = t_next
                 k_last = k + 1
                 break
-            for i in np.flatnonzero(np.atleast_1d(out_of_bounds)):
+            for i in _agents(out_of_bounds):
                 idx = (i,) if batch else ()
-                reason, why = _bad_state(x[idx], cfg)
+                reason, why = _bad_state(x_raw[idx], cfg)
                 mask = np.zeros(batch, dtype=bool)
                 mask[idx] = True
                 retire(mask, reason, f"agent {i}: {why} at t = {t_next:.4g} s", t_next)
         if progress is not None and k % report_every == 0:
             progress(k / n)
-    if progress is not None:
+    stream.flush(k_last + 1)
+    if progress is not None and exit_reason is not ExitReason.INTERRUPTED:
         progress(1.0)
-    if not independent and exit_reason is not ExitReason.FINISHED:
-        t_stop = float(times[max(k_last, 0)])
-        stopped = (agent_exit == ExitReason.FINISHED.value)
-        agent_exit[stopped] = ExitReason.STOPPED.value
-        agent_t_end[...] = np.minimum(agent_t_end, t_stop)
-    if independent and first_failure is not None:
-        n_failed = int(np.sum(agent_exit != ExitReason.FINISHED.value))
-        exit_reason = first_failure[0]
-        message = (f"{n_failed} of {max(1, int(np.size(alive)))} agent(s) ended early; first: {first_failure[1]}; "
-                   "the others ran on (stop_on='all')")
+    exit_reason, message = _final_exit(exit_reason, message, first_failure, independent, agent_exit, agent_t_end,
+                                       float(times[max(k_last, 0)]), alive)
     out = buf.truncate(k_last + 1)
     return SimResult(
         **vars(out),  # the time series, one buffer per SimResult array field
@@ -387,11 +364,40 @@ def _run(
     )
 
 
+def _final_exit(exit_reason: ExitReason, message: str, first_failure, independent: bool, agent_exit: np.ndarray,
+                agent_t_end: np.ndarray, t_stop: float, alive: np.ndarray) -> tuple[ExitReason, str]:
+    """The run's exit reason and message, and each agent's fate (``agent_exit``, ``agent_t_end``, in place)."""
+    running = agent_exit == ExitReason.FINISHED.value
+    if exit_reason is ExitReason.INTERRUPTED:
+        agent_exit[running] = ExitReason.INTERRUPTED.value
+        agent_t_end[...] = np.minimum(agent_t_end, t_stop)
+        if independent and first_failure is not None:
+            n_failed = int(np.sum(~running))
+            message += f"; {n_failed} agent(s) had ended early; first: {first_failure[1]}"
+        return exit_reason, message
+    if not independent and exit_reason is not ExitReason.FINISHED:
+        agent_exit[running] = ExitReason.STOPPED.value
+        agent_t_end[...] = np.minimum(agent_t_end, t_stop)
+    if independent and first_failure is not None:
+        n_failed = int(np.sum(~running))
+        exit_reason = first_failure[0]
+        message = (f"{n_failed} of {max(1, int(np.size(alive)))} agent(s) ended early; first: {first_failure[1]}; "
+                   "the others ran on (stop_on='all')")
+    return exit_reason, message
+
+
 def _initial_states(x0) -> np.ndarray:
     x0 = check_state(np.atleast_2d(np.asarray(x0, dtype=float)), "x0")
-    if x0.ndim != 2:
-        raise ShapeError(f"x0 must have shape (N, {N_STATE}); got {x0.shape}")
+    if x0.ndim != 2 or x0.shape[0] == 0:
+        raise ShapeError(f"x0 must have shape (N, {N_STATE}) with N >= 1 agents; got {x0.shape}")
     return x0
+
+
+def _check_offsets(reference, x0: np.ndarray, what: str) -> None:
+    offsets = getattr(reference, "offsets", None)
+    if offsets is not None and np.shape(offsets)[0] != x0.shape[0]:
+        raise ShapeError(f"{what} has {np.shape(offsets)[0]} agent offsets (shape {np.shape(offsets)}) but x0 has "
+                         f"{x0.shape[0]} agents (shape {x0.shape}); give one offset row per agent")
 
 
 def simulate(
@@ -402,6 +408,9 @@ def simulate(
     x0: np.ndarray,
     config: SimConfig | None = None,
     progress: Progress | None = None,
+    *,
+    sink: SampleSink | None = None,
+    stop: StopSignal | None = None,
 ) -> SimResult:
     """Simulate N quadrotors at once (batched path).
 
@@ -419,12 +428,25 @@ def simulate(
     config : SimConfig, optional
     progress : callable, optional
         Called with the completed fraction in [0, 1].
+    sink : SampleSink, optional
+        Receives the stored samples while the run proceeds (at least once per second of
+        wall time; :mod:`uavgames.sim.guard`), e.g. a streaming MCAP log.
+    stop : StopFlag, optional
+        Checked once per control period; when set, the run ends as ``interrupted``.
 
     Returns
     -------
     SimResult
         Arrays of shape (K, N, ...); ``exit_reason`` tells why it ended.  Metrics
         are computed from it by :func:`uavgames.sim.metrics.tracking_metrics`.
+
+    Raises
+    ------
+    ShapeError
+        If x0 is not (N, 12) or the reference does not give one row per agent.
+    BudgetError
+        If the run is larger than the budgets of :mod:`uavgames.sim.guard` (checked
+        before anything is allocated).
 
     Notes
     -----
@@ -434,8 +456,9 @@ def simulate(
     """
     cfg = config or SimConfig()
     x0 = _initial_states(x0)
+    _check_offsets(reference, x0, "the reference")
     with np.errstate(over="ignore", invalid="ignore"):
-        return _run(params, pid, TrackingLaw(reference, gains, params), x0, cfg, progress)
+        return _run(params, pid, TrackingLaw(reference, gains, params), x0, cfg, progress, sink, stop)
 
 
 def simulate_law(
@@ -445,14 +468,17 @@ def simulate_law(
     x0: np.ndarray,
     config: SimConfig | None = None,
     progress: Progress | None = None,
+    *,
+    sink: SampleSink | None = None,
+    stop: StopSignal | None = None,
 ) -> SimResult:
     """Simulate N quadrotors whose outer loop is any :class:`ForceLaw` (e.g. the
     distributed formation law of :mod:`uavgames.formation`); same cascade,
-    timing and exit handling as :func:`simulate`."""
+    timing, checks, streaming, stop flag and exit handling as :func:`simulate`."""
     cfg = config or SimConfig()
     x0 = _initial_states(x0)
     with np.errstate(over="ignore", invalid="ignore"):
-        return _run(params, pid, law, x0, cfg, progress)
+        return _run(params, pid, law, x0, cfg, progress, sink, stop)
 
 
 def simulate_per_agent(
@@ -468,6 +494,8 @@ def simulate_per_agent(
     slower, and kept to check the batched path."""
     cfg = config or SimConfig()
     x0 = _initial_states(x0)
+    _check_offsets(reference, x0, "the reference")
+    check_budget(cfg.n_control + 1, x0.shape[:1], cfg.n_control * cfg.substeps, cfg.control_dt, cfg.dt)
     runs = []
     with np.errstate(over="ignore", invalid="ignore"):
         for i in range(x0.shape[0]):

@@ -17,6 +17,7 @@ class ExitReason(str, Enum):
     DIVERGED = "diverged"  #: a state left the finite/bounded region
     SINGULAR_ATTITUDE = "singular-attitude"  #: |roll| or |pitch| reached pi/2, or f_zd <= 0
     STOPPED = "stopped"  #: (per agent) halted because another agent of the same system failed
+    INTERRUPTED = "interrupted"  #: stopped on request (SIGINT / SIGTERM) at the last completed sample
 
 
 @dataclass(frozen=True, eq=False)
