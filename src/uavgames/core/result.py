@@ -18,6 +18,7 @@ from typing import Any, Mapping
 from pydantic import BaseModel
 
 from uavgames.core.jsonio import write_json
+from uavgames.core.outputs import inside, output_errors, safe_stem
 
 __all__ = ["RunResult", "write_summary", "frozen_metrics"]
 
@@ -61,6 +62,9 @@ class RunResult:
 
 
 def write_summary(result: RunResult, out_dir: Path) -> Path:
-    """``<name>-summary.json``: the result's ``to_dict()`` plus the scenario config (strict JSON)."""
+    """``<name>-summary.json``: the result's ``to_dict()`` plus the scenario config (strict JSON), written to a
+    temporary name and renamed; a name that is not a safe file stem or a failed write is an ``OutputError``."""
     payload = {**result.to_dict(), "scenario_config": result.config.model_dump(mode="json")}
-    return write_json(Path(out_dir) / f"{result.config.name}-summary.json", payload)
+    path = inside(out_dir, f"{safe_stem(result.config.name)}-summary.json")
+    with output_errors(path):
+        return write_json(path, payload)

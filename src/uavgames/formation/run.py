@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
+from uavgames.core.outputs import safe_stem
 from uavgames.core.registry import Progress
 from uavgames.core.result import write_summary
 from uavgames.delay import DDEResult, simulate_dde
@@ -16,6 +17,7 @@ from uavgames.formation.consensus import consensus_errors_kron
 from uavgames.formation.matrices import formation_matrix
 from uavgames.models.layout import POS, VEL
 from uavgames.report.figures import formation_figures
+from uavgames.sim.guard import LogFactory, StopSignal
 from uavgames.sim.metrics import formation_metrics, tracking_metrics
 from uavgames.sim.quadsim import simulate_law
 from uavgames.single.run import TrackingRun, write_sim_files
@@ -52,24 +54,28 @@ def _seed_form_metrics(scn, dde: DDEResult) -> dict:
     return out
 
 
-def run(scn, progress: Progress | None = None) -> FormationRun:
-    """Build and simulate a formation scenario (and its seed form when ``seed_form.enabled``)."""
+def run(scn, progress: Progress | None = None, *, stop: StopSignal | None = None,
+        log: LogFactory | None = None) -> FormationRun:
+    """Build and simulate a formation scenario (and its seed form when ``seed_form.enabled``), streaming the
+    quadrotors' samples into ``log(names)`` when given and ending as ``interrupted`` when ``stop`` is set."""
     b = scn.to_domain()
-    res = simulate_law(b.params, b.pid, b.law, b.x0, b.config, progress=progress)
+    sink = log(list(b.names)) if log is not None else None
+    res = simulate_law(b.params, b.pid, b.law, b.x0, b.config, progress=progress, sink=sink, stop=stop)
     metrics = {**tracking_metrics(res, weight=b.params.weight), **formation_metrics(res)}
     dde = None
-    if scn.seed_form.enabled:
+    if scn.seed_form.enabled and not (stop is not None and stop.is_set()):
         dde = seed_form_run(scn, b)
         metrics.update(_seed_form_metrics(scn, dde))
     return FormationRun(scn, res.exit_reason, res.message, metrics, sim=res, built=b, names=b.names, seed_form=dde)
 
 
-def write(result: FormationRun, out_dir: Path) -> list[Path]:
-    """MCAP log, tracking and formation figures (Figs 6-8, 12-15 style) and the summary."""
+def write(result: FormationRun, out_dir: Path, *, with_log: bool = True) -> list[Path]:
+    """MCAP log (unless streamed: ``with_log=False``), tracking and formation figures (Figs 6-8, 12-15
+    style) and the summary."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     scn = result.config
-    paths = write_sim_files(result, out_dir)
-    paths += formation_figures(result.sim, out_dir, prefix=f"{scn.name}-", title=scn.title,
+    paths = write_sim_files(result, out_dir, with_log=with_log)
+    paths += formation_figures(result.sim, out_dir, prefix=f"{safe_stem(scn.name)}-", title=scn.title,
                                names=list(result.names), seed_form=result.seed_form)
     return paths + [write_summary(result, out_dir)]

@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
+from uavgames.core.outputs import atomic_path, inside
 from uavgames.hinf.f16_run import F16Run, f16_run
 
 __all__ = ["hinf_f16_figures", "write_f16_figures"]
@@ -21,7 +22,9 @@ _OUT = ("r [deg/s]", "p [deg/s]", "beta [deg]", "phi [deg]")
 
 
 def _save(fig: Figure, path: Path) -> Path:
-    fig.savefig(path, dpi=_DPI)
+    """Write ``fig`` as a PNG to a temporary name beside ``path`` and rename it (never half a file)."""
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=_DPI, format="png")
     fig.clear()
     return path
 
@@ -70,19 +73,19 @@ def write_f16_figures(run: F16Run, out_dir: str | os.PathLike) -> list[Path]:
     out.mkdir(parents=True, exist_ok=True)
     paths = []
     paths.append(_save(_outputs(run.t, run.y_open, "Fig. 20: response with no control (u = 0, d = 0)"),
-                       out / "fig20_open_loop.png"))
+                       inside(out, "fig20_open_loop.png")))
     paths.append(_save(_outputs(run.t, run.y_nash,
                                 "Fig. 21: Nash OPFB gains (4.30), worst-case disturbance d = N y (4.31)"),
-                       out / "fig21_nash_worst_case.png"))
+                       inside(out, "fig21_nash_worst_case.png")))
 
     paths.append(_save(_gain_figure([run.alg1, run.alg2], "K", ["Alg. 1", "Alg. 2"], "entries of K_o = F_k C+",
                                     "Fig. 22: convergence of K_o, Algorithm 1 (solid) and Algorithm 2 (dashed)"),
-                       out / "fig22_alg1_alg2_K.png"))
+                       inside(out, "fig22_alg1_alg2_K.png")))
     paths.append(_save(_gain_figure([run.alg1], "N", ["Alg. 1"], "entries of N_o = N_k C+",
-                                    "Fig. 23: convergence of N_o, Algorithm 1"), out / "fig23_alg1_N.png"))
+                                    "Fig. 23: convergence of N_o, Algorithm 1"), inside(out, "fig23_alg1_N.png")))
     paths.append(_save(_gain_figure([run.alg3], "K", ["Alg. 3"], "entries of K_o = F_(k+1) C+",
                                     f"Fig. 24: convergence of K_o, Algorithm 3 (data only, "
-                                    f"{run.alg3.extras['n_groups']} groups)"), out / "fig24_alg3_K.png"))
+                                    f"{run.alg3.extras['n_groups']} groups)"), inside(out, "fig24_alg3_K.png")))
 
     fig = Figure(figsize=(8, 7), layout="constrained")
     ax1, ax2 = fig.subplots(2, 1)
@@ -98,7 +101,7 @@ def write_f16_figures(run: F16Run, out_dir: str | os.PathLike) -> list[Path]:
     ax2.grid(True, which="both", alpha=0.3)
     fig.suptitle(f"Fig. 25: Algorithm 4 (output data, Q = {run.alg4.extras['k']} C'C, "
                  f"nu = {run.alg4.extras['n_blocks']} blocks): u = -F~ Y, d = G~ Y")
-    paths.append(_save(fig, out / "fig25_alg4.png"))
+    paths.append(_save(fig, inside(out, "fig25_alg4.png")))
     return paths
 
 

@@ -17,6 +17,15 @@ message, metrics).  Messages are JSON (``message_encoding="json"``) with
 JSON-schema channel schemas (``schema encoding "jsonschema"``).  Log and
 publish times are integer nanoseconds of :attr:`SimResult.t`.  Non-finite
 values (e.g. of a diverged run) are written as JSON ``null``.
+
+Crash safety: :class:`McapStream` writes the log while the run proceeds; the
+simulator hands it the samples at least once per second of wall time
+(:mod:`uavgames.sim.guard`) and every block ends its chunk, so a killed run
+loses at most the last second.  Such a log has no footer: read it with
+:func:`iter_recovered` (the standard ``mcap.reader.NonSeekingReader``, stopped
+at the last complete record) or ``read_mcap_summary``.  :func:`write_mcap`
+writes a finished result through the same class, so the messages are defined
+once.
 """
 
 from __future__ import annotations
@@ -25,17 +34,22 @@ import json
 import math
 import os
 import pathlib
+from contextlib import contextmanager
+from types import SimpleNamespace
 
 import numpy as np
-from mcap.reader import make_reader
-from mcap.writer import CompressionType, Writer
+from mcap.exceptions import EndOfFile
+from mcap.reader import NonSeekingReader, make_reader
+from mcap.writer import MCAP0_MAGIC, CompressionType, Writer
 
 from uavgames import __version__
+from uavgames.core.outputs import inside, safe_stem
+from uavgames.errors import OutputError
 from uavgames.models.layout import EULER, N_STATE, POS, VEL
 from uavgames.models.rotations import euler_to_quat
 from uavgames.sim.result import SimResult
 
-__all__ = ["write_mcap", "read_mcap_summary", "agent_topic_prefixes"]
+__all__ = ["write_mcap", "McapStream", "iter_recovered", "read_mcap_summary", "agent_topic_prefixes", "log_path"]
 
 _SCHEMA_ENCODING = "jsonschema"
 _MESSAGE_ENCODING = "json"
@@ -154,6 +168,18 @@ SUMMARY_SCHEMA: dict = {
 }
 
 
+_SCHEMAS = (
+    ("foxglove.PoseInFrame", POSE_IN_FRAME_SCHEMA),
+    ("uavgames.Attitude", ATTITUDE_SCHEMA),
+    ("uavgames.Command", COMMAND_SCHEMA),
+    ("uavgames.TrackingError", ERROR_SCHEMA),
+    ("uavgames.RunSummary", SUMMARY_SCHEMA),
+)
+#: each agent's topics (``/<prefix>/<topic>``) and their schemas, in the order of :func:`_messages`
+_AGENT_TOPICS = (("pose", "foxglove.PoseInFrame"), ("attitude", "uavgames.Attitude"),
+                 ("command", "uavgames.Command"), ("error", "uavgames.TrackingError"))
+
+
 def agent_topic_prefixes(n_agents: int, agent_names: list[str] | None = None) -> list[str]:
     """Topic prefixes of the agents, e.g. ``["/uav0", "/uav1"]``.
 
@@ -222,7 +248,8 @@ def _compression() -> CompressionType:
             return CompressionType.NONE
 
 
-def _check(result: SimResult) -> tuple[int, int]:
+def _check(result) -> tuple[int, int]:
+    """(K, N) of a result or a block of samples whose arrays fit together, else ValueError."""
     t = np.asarray(result.t, dtype=float)
     if t.ndim != 1:
         raise ValueError(f"result.t must be 1-D, got shape {t.shape}")
@@ -249,6 +276,176 @@ def _check(result: SimResult) -> tuple[int, int]:
     return k, n
 
 
+#: the SimResult arrays a log is made of (a block of samples has the same attributes)
+_SAMPLE_FIELDS = ("t", "states", "pos_ref", "vel_ref", "force_des", "euler_des", "thrust", "torque", "rotor_speed")
+#: samples per block when a finished result is written (bounds the memory of the JSON conversion)
+_BLOCK = 5000
+
+_dumps = json.JSONEncoder(allow_nan=False, separators=(",", ":")).encode
+
+
+def log_path(out_dir: str | os.PathLike, scenario: str) -> pathlib.Path:
+    """The log of scenario ``scenario`` in ``out_dir``: ``<out_dir>/<scenario>.mcap`` (a safe name, inside)."""
+    return inside(out_dir, f"{safe_stem(scenario)}.mcap")
+
+
+def _open_new(path: pathlib.Path):
+    """Open ``path`` for writing, truncated, without following a symbolic link there."""
+    flags = os.O_WRONLY | os.O_CREAT | os.O_TRUNC | getattr(os, "O_NOFOLLOW", 0)
+    return os.fdopen(os.open(path, flags, 0o644), "wb")
+
+
+class McapStream:
+    """An MCAP log written while a run proceeds (the :class:`~uavgames.sim.guard.SampleSink` of
+    :func:`~uavgames.sim.quadsim.simulate`); :func:`write_mcap` writes a finished result with it.
+
+    :meth:`start` writes the header, schemas and channels; each :meth:`add` writes a block of
+    samples as messages and closes the chunk (``Writer.flush``), so everything added is in the
+    file at once; :meth:`finish` adds the ``/run/summary`` message, the ``uavgames`` metadata,
+    the summary section and the footer.  A log that was never finished (the process was killed)
+    holds every block added before; :func:`iter_recovered` reads it.
+
+    Writing errors (a full disk, a read-only file system) raise
+    :class:`~uavgames.errors.OutputError` naming the file.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The log file (parent folders are created; a file there is replaced, a symbolic link is refused).
+    scenario : str, optional
+        Scenario name (``/run/summary`` message and metadata).
+    agent_names : list of str, optional
+        Topic prefix of each agent (see :func:`agent_topic_prefixes`).
+    """
+
+    def __init__(self, path: str | os.PathLike, *, scenario: str = "", agent_names: list[str] | None = None) -> None:
+        self.path = pathlib.Path(path)
+        self.scenario = scenario
+        self._names = None if agent_names is None else list(agent_names)
+        self._file = None
+        self._writer: Writer | None = None
+        self.n_samples = 0
+        self._last_ns = 0
+        self.started = False  #: True once :meth:`start` has created the file
+
+    # -- SampleSink -------------------------------------------------------------------------
+    def start(self, n_agents: int, dt: float, control_dt: float) -> None:
+        """Create the file and write the header, schemas and channels of ``n_agents`` agents."""
+        if self.started:
+            raise RuntimeError(f"MCAP log {self.path} was already started")
+        self._prefixes = agent_topic_prefixes(n_agents, self._names)  # checked before the file is touched
+        self.n_agents, self.dt, self.control_dt = n_agents, float(dt), float(control_dt)
+        with self._io("create"):
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            self._file = _open_new(self.path)
+            writer = Writer(self._file, compression=_compression())
+            writer.start(profile="", library=f"uavgames {__version__}")
+            sid = {name: writer.register_schema(name=name, encoding=_SCHEMA_ENCODING, data=json.dumps(schema).encode())
+                   for name, schema in _SCHEMAS}
+
+            def channel(topic: str, schema: str) -> int:
+                return writer.register_channel(topic=topic, message_encoding=_MESSAGE_ENCODING, schema_id=sid[schema])
+
+            self._chans = [tuple(channel(f"{p}/{topic}", schema) for topic, schema in _AGENT_TOPICS)
+                           for p in self._prefixes]
+            self._summary_ch = channel("/run/summary", "uavgames.RunSummary")
+            writer.flush()
+            self._writer = writer
+        self.started = True
+
+    def add(self, samples) -> None:
+        """Write a block of consecutive samples (the SimResult arrays, (m, N, ...)) and close its chunk."""
+        if self._writer is None:
+            raise RuntimeError(f"MCAP log {self.path}: add() before start()")
+        k, n = _check(samples)
+        if n != self.n_agents:
+            raise ValueError(f"a block of {n} agents for a log of {self.n_agents} agents")
+        if k == 0:
+            return
+        add = self._writer.add_message
+        with self._io("write"):
+            for c, ns, data, seq in _messages(samples, self._chans, self.n_samples):
+                add(c, ns, data, ns, seq)
+            self._writer.flush()
+        self.n_samples += k
+        self._last_ns = int(np.rint(float(samples.t[-1]) * 1e9))
+
+    # -- end of the log ---------------------------------------------------------------------
+    def finish(self, exit_reason, message: str, metrics: dict | None = None) -> pathlib.Path:
+        """The ``/run/summary`` message (at the last sample time), the metadata and the footer."""
+        if self._writer is None:
+            raise RuntimeError(f"MCAP log {self.path}: finish() before start()")
+        metrics = _metrics(dict(metrics or {}))
+        reason = getattr(exit_reason, "value", str(exit_reason))
+        summary = {"scenario": self.scenario, "exit_reason": reason, "message": str(message), "metrics": metrics}
+        with self._io("finish"):
+            t_end = self._last_ns
+            self._writer.add_message(self._summary_ch, t_end, _dumps(summary).encode(), t_end, 0)
+            self._writer.add_metadata("uavgames", {
+                "version": __version__, "scenario": self.scenario, "n_agents": str(self.n_agents),
+                "n_samples": str(self.n_samples), "dt": repr(self.dt), "control_dt": repr(self.control_dt),
+                "exit_reason": reason, "agents": ",".join(p[1:] for p in self._prefixes)})
+            self._writer.finish()
+            self._file.close()
+        self._writer = self._file = None
+        return self.path
+
+    def abort(self) -> None:
+        """Close the file without a footer (what was added stays readable with :func:`iter_recovered`)."""
+        f, self._file, self._writer = self._file, None, None
+        if f is not None:
+            try:
+                f.close()
+            except OSError:
+                pass
+
+    @contextmanager
+    def _io(self, what: str):
+        try:
+            yield
+        except OutputError:
+            raise
+        except OSError as exc:
+            self.abort()
+            raise OutputError(f"cannot {what} the MCAP log {self.path}: {exc.strerror or exc}; free disk space or "
+                              "choose another --out") from exc
+
+
+def _messages(samples, chans: list[tuple[int, int, int, int]], first: int):
+    """(channel, log time [ns], JSON bytes, sequence) of every message of a block, in time order."""
+    t = np.asarray(samples.t, dtype=float)
+    t_ns = np.rint(t * 1e9).astype(np.int64).tolist()
+    t_s = t.tolist()
+    states = np.asarray(samples.states, dtype=float)
+    pos, vel, eta = states[:, :, POS], states[:, :, VEL], states[:, :, EULER]
+    quat = euler_to_quat(eta)  # (K, N, 4) [w, x, y, z]
+    with np.errstate(invalid="ignore", over="ignore"):
+        pos_err = np.asarray(samples.pos_ref, dtype=float) - pos
+        vel_err = np.asarray(samples.vel_ref, dtype=float) - vel
+        pos_err_norm = np.linalg.norm(pos_err, axis=-1)
+    pos_l, quat_l, eta_l, eta_des_l = _tolist(pos), _tolist(quat), _tolist(eta), _tolist(samples.euler_des)
+    thrust_l, torque_l, rotor_l = _tolist(samples.thrust), _tolist(samples.torque), _tolist(samples.rotor_speed)
+    fdes_l, perr_l, perr_n_l, verr_l = _tolist(samples.force_des), _tolist(pos_err), _tolist(pos_err_norm), _tolist(vel_err)
+    for i, (ns, ts) in enumerate(zip(t_ns, t_s)):
+        seq = first + i
+        stamp = {"sec": ns // 1_000_000_000, "nsec": ns % 1_000_000_000}
+        for j, (c_pose, c_att, c_cmd, c_err) in enumerate(chans):
+            p, q, e, ed = pos_l[i][j], quat_l[i][j], eta_l[i][j], eta_des_l[i][j]
+            pose = {"timestamp": stamp, "frame_id": "world",
+                    "pose": {"position": {"x": p[0], "y": p[1], "z": p[2]},
+                             "orientation": {"x": q[1], "y": q[2], "z": q[3], "w": q[0]}}}
+            att = {"timestamp_s": ts, "phi": e[0], "theta": e[1], "psi": e[2],
+                   "phi_des": ed[0], "theta_des": ed[1], "psi_des": ed[2]}
+            cmd = {"timestamp_s": ts, "thrust_N": thrust_l[i][j], "torque_N_m": torque_l[i][j],
+                   "rotor_speed_rad_s": rotor_l[i][j], "force_des_N": fdes_l[i][j]}
+            err = {"timestamp_s": ts, "position_error_m": perr_l[i][j], "position_error_norm_m": perr_n_l[i][j],
+                   "velocity_error_m_s": verr_l[i][j]}
+            yield c_pose, ns, _dumps(pose).encode(), seq
+            yield c_att, ns, _dumps(att).encode(), seq
+            yield c_cmd, ns, _dumps(cmd).encode(), seq
+            yield c_err, ns, _dumps(err).encode(), seq
+
+
 def write_mcap(
     result: SimResult,
     path: str | os.PathLike,
@@ -257,7 +454,7 @@ def write_mcap(
     agent_names: list[str] | None = None,
     metrics: dict | None = None,
 ) -> pathlib.Path:
-    """Write a simulation result as an MCAP log (JSON messages).
+    """Write a finished simulation result as an MCAP log (JSON messages), with :class:`McapStream`.
 
     Parameters
     ----------
@@ -286,6 +483,8 @@ def write_mcap(
         non-finite, or ``agent_names`` is invalid.
     TypeError
         If a metric is not convertible to float.
+    OutputError
+        If the file cannot be written (an ``OSError``); no partial file is left.
 
     Notes
     -----
@@ -294,145 +493,43 @@ def write_mcap(
     :func:`uavgames.models.rotations.euler_to_quat` of the Euler angles.
     """
     k, n = _check(result)
-    prefixes = agent_topic_prefixes(n, agent_names)
-    metrics = _metrics(dict(metrics or {}))
-    exit_reason = getattr(result.exit_reason, "value", str(result.exit_reason))
+    agent_topic_prefixes(n, agent_names)  # names and metrics are checked before the file is touched
+    _metrics(dict(metrics or {}))
     path = pathlib.Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-
-    t = np.asarray(result.t, dtype=float)
-    t_ns = np.rint(t * 1e9).astype(np.int64).tolist()
-    t_s = t.tolist()
-    states = np.asarray(result.states, dtype=float)
-    pos = states[:, :, POS]
-    vel = states[:, :, VEL]
-    eta = states[:, :, EULER]
-    quat = euler_to_quat(eta)  # (K, N, 4) [w, x, y, z]
-    with np.errstate(invalid="ignore", over="ignore"):
-        pos_err = np.asarray(result.pos_ref, dtype=float) - pos
-        vel_err = np.asarray(result.vel_ref, dtype=float) - vel
-        pos_err_norm = np.linalg.norm(pos_err, axis=-1)
-
-    pos_l = _tolist(pos)
-    quat_l = _tolist(quat)
-    eta_l = _tolist(eta)
-    eta_des_l = _tolist(result.euler_des)
-    thrust_l = _tolist(result.thrust)
-    torque_l = _tolist(result.torque)
-    rotor_l = _tolist(result.rotor_speed)
-    fdes_l = _tolist(result.force_des)
-    perr_l = _tolist(pos_err)
-    perr_n_l = _tolist(pos_err_norm)
-    verr_l = _tolist(vel_err)
-
-    dumps = json.JSONEncoder(allow_nan=False, separators=(",", ":")).encode
-
+    log = McapStream(path, scenario=scenario, agent_names=agent_names)
     try:
-        with open(path, "wb") as stream:
-            writer = Writer(stream, compression=_compression())
-            writer.start(profile="", library=f"uavgames {__version__}")
-            sid = {
-                name: writer.register_schema(
-                    name=name,
-                    encoding=_SCHEMA_ENCODING,
-                    data=json.dumps(schema).encode(),
-                )
-                for name, schema in (
-                    ("foxglove.PoseInFrame", POSE_IN_FRAME_SCHEMA),
-                    ("uavgames.Attitude", ATTITUDE_SCHEMA),
-                    ("uavgames.Command", COMMAND_SCHEMA),
-                    ("uavgames.TrackingError", ERROR_SCHEMA),
-                    ("uavgames.RunSummary", SUMMARY_SCHEMA),
-                )
-            }
-
-            def channel(topic: str, schema: str) -> int:
-                return writer.register_channel(
-                    topic=topic, message_encoding=_MESSAGE_ENCODING, schema_id=sid[schema]
-                )
-
-            chans = [
-                (
-                    channel(f"{p}/pose", "foxglove.PoseInFrame"),
-                    channel(f"{p}/attitude", "uavgames.Attitude"),
-                    channel(f"{p}/command", "uavgames.Command"),
-                    channel(f"{p}/error", "uavgames.TrackingError"),
-                )
-                for p in prefixes
-            ]
-            summary_ch = channel("/run/summary", "uavgames.RunSummary")
-
-            add = writer.add_message
-            for i in range(k):
-                ns = t_ns[i]
-                ts = t_s[i]
-                stamp = {"sec": ns // 1_000_000_000, "nsec": ns % 1_000_000_000}
-                for j, (c_pose, c_att, c_cmd, c_err) in enumerate(chans):
-                    p = pos_l[i][j]
-                    q = quat_l[i][j]
-                    e = eta_l[i][j]
-                    ed = eta_des_l[i][j]
-                    pose = {
-                        "timestamp": stamp,
-                        "frame_id": "world",
-                        "pose": {
-                            "position": {"x": p[0], "y": p[1], "z": p[2]},
-                            "orientation": {"x": q[1], "y": q[2], "z": q[3], "w": q[0]},
-                        },
-                    }
-                    att = {
-                        "timestamp_s": ts,
-                        "phi": e[0],
-                        "theta": e[1],
-                        "psi": e[2],
-                        "phi_des": ed[0],
-                        "theta_des": ed[1],
-                        "psi_des": ed[2],
-                    }
-                    cmd = {
-                        "timestamp_s": ts,
-                        "thrust_N": thrust_l[i][j],
-                        "torque_N_m": torque_l[i][j],
-                        "rotor_speed_rad_s": rotor_l[i][j],
-                        "force_des_N": fdes_l[i][j],
-                    }
-                    err = {
-                        "timestamp_s": ts,
-                        "position_error_m": perr_l[i][j],
-                        "position_error_norm_m": perr_n_l[i][j],
-                        "velocity_error_m_s": verr_l[i][j],
-                    }
-                    add(c_pose, ns, dumps(pose).encode(), ns, i)
-                    add(c_att, ns, dumps(att).encode(), ns, i)
-                    add(c_cmd, ns, dumps(cmd).encode(), ns, i)
-                    add(c_err, ns, dumps(err).encode(), ns, i)
-
-            summary = {
-                "scenario": scenario,
-                "exit_reason": exit_reason,
-                "message": str(result.message),
-                "metrics": metrics,
-            }
-            t_end = t_ns[-1] if k else 0
-            add(summary_ch, t_end, dumps(summary).encode(), t_end, 0)
-            writer.add_metadata(
-                "uavgames",
-                {
-                    "version": __version__,
-                    "scenario": scenario,
-                    "n_agents": str(n),
-                    "n_samples": str(k),
-                    "dt": repr(float(result.dt)),
-                    "control_dt": repr(float(result.control_dt)),
-                    "exit_reason": exit_reason,
-                    "agents": ",".join(p[1:] for p in prefixes),
-                },
-            )
-            writer.finish()
+        log.start(n, result.dt, result.control_dt)
+        for k0 in range(0, k, _BLOCK):
+            log.add(SimpleNamespace(**{f: getattr(result, f)[k0:k0 + _BLOCK] for f in _SAMPLE_FIELDS}))
+        log.finish(result.exit_reason, result.message, metrics)
     except BaseException:
+        log.abort()
         path.unlink(missing_ok=True)
         raise
     return path
+
+
+def _finished(path: str | os.PathLike) -> bool:
+    """Whether the file ends with the MCAP magic (a footer was written)."""
+    with open(path, "rb") as f:
+        if f.seek(0, os.SEEK_END) < 2 * len(MCAP0_MAGIC):
+            return False
+        f.seek(-len(MCAP0_MAGIC), os.SEEK_END)
+        return f.read() == MCAP0_MAGIC
+
+
+def iter_recovered(path: str | os.PathLike):
+    """``(schema, channel, message)`` of every complete chunk of a log, finished or not.
+
+    A log whose writer was killed has no summary or footer, so ``make_reader(f).iter_messages()``
+    cannot open it; the standard linear reader (:class:`mcap.reader.NonSeekingReader`) reads it up
+    to the last complete record, which this generator stops at quietly.  Messages come in file order.
+    """
+    with open(path, "rb") as f:
+        try:
+            yield from NonSeekingReader(f).iter_messages(log_time_order=False)
+        except EndOfFile:
+            return
 
 
 def read_mcap_summary(path: str | os.PathLike) -> dict[str, int]:
@@ -441,7 +538,7 @@ def read_mcap_summary(path: str | os.PathLike) -> dict[str, int]:
     Parameters
     ----------
     path : str or os.PathLike
-        MCAP file.
+        MCAP file (a log that was never finished is counted up to its last complete chunk).
 
     Returns
     -------
@@ -450,18 +547,13 @@ def read_mcap_summary(path: str | os.PathLike) -> dict[str, int]:
         messages).  Uses the file's statistics record when present, otherwise
         counts the messages.
     """
-    with open(path, "rb") as stream:
-        reader = make_reader(stream)
-        summary = reader.get_summary()
+    out: dict[str, int] = {}
+    if _finished(path):
+        with open(path, "rb") as stream:
+            summary = make_reader(stream).get_summary()
         if summary is not None and summary.statistics is not None:
             counts = summary.statistics.channel_message_counts
-            return {
-                ch.topic: int(counts.get(cid, 0))
-                for cid, ch in sorted(summary.channels.items())
-            }
-        out: dict[str, int] = {}
-        stream.seek(0)
-        for _schema, channel, _message in make_reader(stream).iter_messages():
-            out[channel.topic] = out.get(channel.topic, 0) + 1
-        return out
-
+            return {ch.topic: int(counts.get(cid, 0)) for cid, ch in sorted(summary.channels.items())}
+    for _schema, channel, _message in iter_recovered(path):
+        out[channel.topic] = out.get(channel.topic, 0) + 1
+    return out

@@ -15,6 +15,7 @@ from matplotlib import colormaps
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
+from uavgames.core.outputs import atomic_path, inside
 from uavgames.models.layout import EULER, POS
 from uavgames.sim.result import SimResult
 
@@ -36,7 +37,9 @@ def _title(fig: Figure, title: str, what: str) -> None:
 
 
 def _save(fig: Figure, path: pathlib.Path) -> pathlib.Path:
-    fig.savefig(path, dpi=_DPI)
+    """Write ``fig`` as a PNG to a temporary name beside ``path`` and rename it (never half a file)."""
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=_DPI, format="png")
     fig.clear()
     return path
 
@@ -135,13 +138,13 @@ def tracking_figures(
     ax.set_zlabel("z [m]")
     ax.legend(*_legend_handles(colors, True, names), loc="upper left", fontsize="small")
     _title(fig, title, "3-D path")
-    paths.append(_save(fig, out / f"{prefix}path3d.png"))
+    paths.append(_save(fig, inside(out, f"{prefix}path3d.png")))
 
     # (b) position vs time, (c) attitude vs time
     paths.append(_actual_vs_desired(pos, pos_ref, t, ("x", "y", "z"), "m", colors, names, title, "position",
-                                    out / f"{prefix}position.png"))
+                                    inside(out, f"{prefix}position.png")))
     paths.append(_actual_vs_desired(eta_deg, eta_des_deg, t, ("roll phi", "pitch theta", "yaw psi"), "deg",
-                                    colors, names, title, "Euler angles", out / f"{prefix}attitude.png"))
+                                    colors, names, title, "Euler angles", inside(out, f"{prefix}attitude.png")))
 
     # (d) controls vs time
     fig = Figure(figsize=(8.0, 8.0), layout="constrained")
@@ -159,7 +162,7 @@ def tracking_figures(
     axes[-1].set_xlabel("time [s]")
     axes[0].legend(*_legend_handles(colors, False, names), loc="best", fontsize="small", ncol=2)
     _title(fig, title, "control inputs")
-    paths.append(_save(fig, out / f"{prefix}controls.png"))
+    paths.append(_save(fig, inside(out, f"{prefix}controls.png")))
 
     return paths
 
@@ -197,7 +200,7 @@ def formation_figures(
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize="small")
     _title(fig, title, "formation error |xi_0 + Delta_i - xi_i|")
-    paths.append(_save(fig, out / f"{prefix}formation_error.png"))
+    paths.append(_save(fig, inside(out, f"{prefix}formation_error.png")))
     dde = seed_form
     if dde is not None:
         fig = Figure(figsize=(8.0, 4.0), layout="constrained")
@@ -208,5 +211,5 @@ def formation_figures(
         ax.set_ylabel("|x^c(t)|")
         ax.grid(True, which="both", alpha=0.3)
         _title(fig, title, "seed's error equation (2.48)/(2.52)")
-        paths.append(_save(fig, out / f"{prefix}seed_form.png"))
+        paths.append(_save(fig, inside(out, f"{prefix}seed_form.png")))
     return paths

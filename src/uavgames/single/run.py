@@ -5,10 +5,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
+from uavgames.core.outputs import safe_stem
 from uavgames.core.registry import Progress
 from uavgames.core.result import RunResult, write_summary
-from uavgames.io.mcaplog import write_mcap
+from uavgames.io.mcaplog import log_path, write_mcap
 from uavgames.report.figures import tracking_figures
+from uavgames.sim.guard import LogFactory, StopSignal
 from uavgames.sim.metrics import tracking_metrics
 from uavgames.sim.quadsim import simulate
 from uavgames.sim.result import SimResult
@@ -28,26 +30,33 @@ class TrackingRun(RunResult):
     names: tuple[str, ...] | None = None
 
 
-def run(scn, progress: Progress | None = None) -> TrackingRun:
-    """Build and simulate a single-UAV scenario."""
+def run(scn, progress: Progress | None = None, *, stop: StopSignal | None = None,
+        log: LogFactory | None = None) -> TrackingRun:
+    """Build and simulate a single-UAV scenario (streaming its samples into ``log(None)`` when given;
+    ending as ``interrupted`` when ``stop`` is set)."""
     b = scn.to_domain()
-    res = simulate(b.params, b.gains, b.pid, b.reference, b.x0, b.config, progress=progress)
+    sink = log(None) if log is not None else None
+    res = simulate(b.params, b.gains, b.pid, b.reference, b.x0, b.config, progress=progress, sink=sink, stop=stop)
     metrics = tracking_metrics(res, t_traj_end=b.trajectory.t_end, weight=b.params.weight)
     return TrackingRun(scn, res.exit_reason, res.message, metrics, sim=res, built=b)
 
 
-def write_sim_files(result, out_dir: Path) -> list[Path]:
-    """MCAP log and tracking figures of any run that carries a quadrotor :class:`SimResult`."""
+def write_sim_files(result, out_dir: Path, *, with_log: bool = True) -> list[Path]:
+    """MCAP log (unless ``with_log`` is False: it was streamed during the run) and tracking figures of
+    any run that carries a quadrotor :class:`SimResult`."""
     scn = result.config
     names = list(result.names) if result.names is not None else None
-    paths = [write_mcap(result.sim, out_dir / f"{scn.name}.mcap", scenario=scn.name, agent_names=names,
-                        metrics=result.metrics)]
-    paths += tracking_figures(result.sim, out_dir, prefix=f"{scn.name}-", title=scn.title, names=names)
+    paths = []
+    if with_log:
+        paths.append(write_mcap(result.sim, log_path(out_dir, scn.name), scenario=scn.name, agent_names=names,
+                                metrics=result.metrics))
+    paths += tracking_figures(result.sim, out_dir, prefix=f"{safe_stem(scn.name)}-", title=scn.title, names=names)
     return paths
 
 
-def write(result: TrackingRun, out_dir: Path) -> list[Path]:
-    """MCAP log, PNG figures (Figs 9-10 style) and ``<name>-summary.json`` into ``out_dir``."""
+def write(result: TrackingRun, out_dir: Path, *, with_log: bool = True) -> list[Path]:
+    """MCAP log (unless streamed: ``with_log=False``), PNG figures (Figs 9-10 style) and
+    ``<name>-summary.json`` into ``out_dir``."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    return write_sim_files(result, out_dir) + [write_summary(result, out_dir)]
+    return write_sim_files(result, out_dir, with_log=with_log) + [write_summary(result, out_dir)]
