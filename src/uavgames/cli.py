@@ -22,7 +22,8 @@ from rich.markup import escape
 from rich.table import Table
 
 from uavgames.core.cli import emit_json, error_boundary, progress_bar
-from uavgames.core.registry import all_kinds, builtin_names, get_kind, load_scenario
+from uavgames.core.registry import all_kinds, builtin_names, load_scenario
+from uavgames.core.runner import run_to_folder
 from uavgames.core.verdict import HOLDS
 from uavgames.formation.cli import analyze as formation_analyze
 from uavgames.reproduce import run_rows, write_report_dir
@@ -54,27 +55,29 @@ def run(
     as_json: bool = typer.Option(False, "--json", help="Print one JSON object (scenario, exit_reason, metrics, outputs)."),
     quiet: bool = typer.Option(False, "--quiet", help="No progress output (off a terminal: a line every few seconds)."),
 ) -> None:
-    """Run a scenario of any kind and write its MCAP log, figures and summary."""
+    """Run a scenario of any kind and write its MCAP log, figures and summary (exit code 130 / 143 after
+    SIGINT / SIGTERM, with everything computed until then written; see uavgames.core.runner)."""
     with error_boundary(as_json):
         scn = load_scenario(scenario, set_)
-        kind = get_kind(scn.kind)
         out_dir = out if out is not None else Path("out") / scn.name
         with progress_bar(scn.name, as_json=as_json, quiet=quiet) as cb:
-            result = kind.run(scn, progress=cb)
-        outputs = [str(p) for p in kind.write(result, out_dir)]
+            result, written = run_to_folder(scn, out_dir, progress=cb)
+        outputs = [str(p) for p in written.files]
     summary = {**result.to_dict(), "outputs": outputs}
     if as_json:
         emit_json(summary)
-        return
-    table = Table(title=f"{scn.name}: {summary['exit_reason']}")
-    table.add_column("metric")
-    table.add_column("value", justify="right")
-    for k, v in summary["metrics"].items():
-        table.add_row(k, _fmt(v))
-    Console().print(table)
-    Console().print(summary["message"])
-    for p in outputs:
-        Console().print(f"  wrote {p}")
+    else:
+        table = Table(title=f"{scn.name}: {summary['exit_reason']}")
+        table.add_column("metric")
+        table.add_column("value", justify="right")
+        for k, v in summary["metrics"].items():
+            table.add_row(k, _fmt(v))
+        Console().print(table)
+        Console().print(summary["message"])
+        for p in outputs:
+            Console().print(f"  wrote {p}")
+    if written.exit_code:
+        raise typer.Exit(code=written.exit_code)
 
 
 @app.command()
