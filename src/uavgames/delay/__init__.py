@@ -31,7 +31,17 @@ What is computed
   ``det Delta``, multiplicities by the argument principle.
 * :mod:`~uavgames.delay.margin`: :func:`delay_margin` - smallest ``tau``
   that puts a root on the imaginary axis, from the crossing condition,
-  verified by the roots just below and above.
+  verified by the roots just below and above; 0 when the system is not
+  asymptotically stable at ``tau = 0`` (e.g. ``det(A0 + A1) = 0``: ``s = 0``
+  is a root for every delay), never "delay independent".
+* :mod:`~uavgames.delay.stability`: :func:`stability_at` - the verdict at one
+  delay, a :class:`Stability` (``STABLE``, ``MARGINAL``, ``UNSTABLE``): a root
+  with ``|Re s| <= tol = AXIS_RTOL max(1, ||A0|| + ||A1||)`` (distributed
+  ``||A0|| + tau ||A1||``), ``AXIS_RTOL = 1e-9`` - the residual level at
+  which the root solver accepts a root - is on the imaginary axis, so
+  **marginal**, never stable (:func:`axis_tolerance`; the same tolerance
+  decides "Hurwitz" in :func:`sup_rho` and "stable at tau = 0" in
+  :func:`delay_margin`).
 * :mod:`~uavgames.delay.lmi`: :func:`lmi_seed`, :func:`lmi_corrected`,
   :func:`lmi_corrected_tau_max` - Theorem 4's LMI (2.57) as printed (never
   feasible) and the corrected Lyapunov-Krasovskii LMI for the distributed
@@ -43,7 +53,8 @@ Conventions: roots are sorted by real part, descending (ties: larger
 imaginary part first) and repeated according to multiplicity.
 
 The module constants ``MAX_COLLOCATION_SIZE`` (:mod:`~uavgames.delay.roots`),
-``MARGINAL_MODULUS`` (:mod:`~uavgames.delay.margin`) and ``MAX_STEPS``
+``MARGINAL_MODULUS`` (:mod:`~uavgames.delay.margin`), ``AXIS_RTOL``
+(:mod:`~uavgames.delay.stability`) and ``MAX_STEPS``
 (:mod:`~uavgames.delay.simulate`) are re-exported here for reading; to
 change one, set it on the module that defines it.
 """
@@ -62,6 +73,14 @@ from uavgames.delay.roots import (
     rightmost_roots,
 )
 from uavgames.delay.simulate import MAX_STEPS, DDEResult, simulate_dde
+from uavgames.delay.stability import (
+    AXIS_RTOL,
+    Stability,
+    StabilityResult,
+    axis_tolerance,
+    classify_abscissa,
+    stability_at,
+)
 
 __all__ = [
     "validate_tau",
@@ -75,6 +94,11 @@ __all__ = [
     "RootsResult",
     "delay_margin",
     "DelayMarginResult",
+    "stability_at",
+    "StabilityResult",
+    "Stability",
+    "axis_tolerance",
+    "classify_abscissa",
     "lmi_seed",
     "lmi_corrected",
     "lmi_corrected_tau_max",
@@ -83,5 +107,6 @@ __all__ = [
     "DDEResult",
     "MAX_COLLOCATION_SIZE",
     "MARGINAL_MODULUS",
+    "AXIS_RTOL",
     "MAX_STEPS",
 ]

@@ -32,6 +32,7 @@ from uavgames.delay._common import (
     _blocks,
     _pair,
 )
+from uavgames.delay.stability import _tol
 from uavgames.errors import ShapeError
 from uavgames.linalg.checks import as_square, spectral_abscissa
 
@@ -184,7 +185,13 @@ class SupRhoResult:
     max_positive_omega : float
         Largest radius found at a frequency ``w > 0`` (grid and refinement).
     a0_hurwitz, sum_hurwitz : bool
-        ``A0`` Hurwitz; ``A0 + beta A1`` Hurwitz (stability at ``tau = 0``).
+        ``A0`` Hurwitz; ``A0 + beta A1`` Hurwitz (stability at ``tau = 0``).  Both with the axis
+        tolerance of :func:`~uavgames.delay.axis_tolerance`: spectral abscissa ``< -tol`` and
+        (for the sum) not singular to within ``tol``; so ``A0 + beta A1 = 0`` (the seed form
+        with ``beta = -1``, where ``s = 0`` is a root for every delay) is never certified.
+    sum_marginal : bool
+        ``A0 + beta A1`` has an eigenvalue within ``tol`` of the imaginary axis or is singular
+        to within ``tol``: the system is marginal at ``tau = 0``, not unstable.
     delay_independent : bool
         The test certifies stability for every ``tau >= 0``: both Hurwitz and
         ``rho < 1`` at every ``w > 0`` checked.  With ``A0`` Hurwitz the test
@@ -207,6 +214,7 @@ class SupRhoResult:
     delay_independent: bool
     boundary: bool
     verdict: str
+    sum_marginal: bool = False
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -221,6 +229,7 @@ class SupRhoResult:
             "delay_independent": self.delay_independent,
             "boundary": self.boundary,
             "verdict": self.verdict,
+            "sum_marginal": self.sum_marginal,
         }
 
 
@@ -289,27 +298,36 @@ def sup_rho(
         if v > pos_max:
             pos_max, w_peak = v, w
     lim0 = abs(beta) if A1 is None else _rho_at_zero(A0, A1b)  # (-J)^-1 beta J = -beta I
-    a0_h = spectral_abscissa(A0) < 0
-    sum_h = spectral_abscissa(A0 + A1b) < 0
+    a0_h = spectral_abscissa(A0) < -_tol(A0, None, 0.0, False)
+    tol_sum = _tol(A0, A1b, 0.0, False)
+    a_sum = spectral_abscissa(A0 + A1b)
+    sing_sum = bool(np.linalg.svd(A0 + A1b, compute_uv=False)[-1] <= tol_sum)
+    sum_h = a_sum < -tol_sum and not sing_sum
+    sum_marg = not sum_h and a_sum <= tol_sum
     if lim0 >= pos_max:
         sup, w_sup = lim0, 0.0
     else:
         sup, w_sup = pos_max, w_peak
     certified = bool(a0_h and sum_h and pos_max < 1.0 and lim0 <= 1.0)
     boundary = bool(abs(sup - 1.0) <= 1e-6)
-    verdict = _sup_verdict(bool(a0_h), bool(sum_h), certified, boundary, sup, pos_max, w_peak)
+    verdict = _sup_verdict(bool(a0_h), bool(sum_h), certified, boundary, sup, pos_max, w_peak, sum_marg)
     return SupRhoResult(
         beta=beta, sup_rho=float(sup), omega_peak=float(w_sup), limit_at_zero=float(lim0),
         max_positive_omega=float(pos_max), omega_searched=(lo, hi), a0_hurwitz=bool(a0_h),
         sum_hurwitz=bool(sum_h), delay_independent=certified, boundary=boundary, verdict=verdict,
+        sum_marginal=bool(sum_marg),
     )
 
 
 def _sup_verdict(a0_h: bool, sum_h: bool, certified: bool, boundary: bool, sup: float, pos_max: float,
-                 w_peak: float) -> str:
+                 w_peak: float, sum_marginal: bool = False) -> str:
     """The sentence of :attr:`SupRhoResult.verdict`."""
     if not a0_h:
         return "not certified: A0 is not Hurwitz (necessary for stability independent of delay)"
+    if sum_marginal:
+        return ("not certified: A0 + beta A1 has an eigenvalue on the imaginary axis (within the axis tolerance) "
+                "or is singular, so the system is only marginal at tau = 0 (if singular, s = 0 is a root for "
+                "every delay)")
     if not sum_h:
         return "not certified: A0 + beta A1 is not Hurwitz, so the system is unstable already at tau = 0"
     if certified:
@@ -367,7 +385,7 @@ def beta_max_delay_independent(
     """
     A0 = as_square("J", J)
     base = None if A1 is None else _pair(A0, A1)[1]
-    if spectral_abscissa(A0) >= 0:
+    if spectral_abscissa(A0) >= -_tol(A0, None, 0.0, False):
         return BetaMaxResult(0.0, math.inf, 0.0, False, False, "none (J is not Hurwitz)")
     r = sup_rho(A0, 1.0, A1=base, n_grid=n_grid)
     rho_star = r.sup_rho

@@ -20,6 +20,7 @@ from scipy.optimize import minimize_scalar
 from uavgames.delay._common import ComplexArray, FloatArray, _blocks, _pair
 from uavgames.delay.frequency import _grid, _omega_range, _Sweep
 from uavgames.delay.roots import _Char, _contour_moments, characteristic_roots
+from uavgames.delay.stability import _tol
 from uavgames.linalg.checks import spectral_abscissa
 
 __all__ = ["delay_margin", "DelayMarginResult", "MARGINAL_MODULUS"]
@@ -34,7 +35,9 @@ class DelayMarginResult:
     tau : float
         Smallest ``tau >= 0`` with a root on the imaginary axis; ``inf`` when
         there is none (stable independent of delay); ``0.0`` when the system is
-        unstable already at ``tau = 0`` (``stable_at_zero`` is then False).
+        not asymptotically stable already at ``tau = 0`` - unstable, or marginal:
+        a root within the axis tolerance of :func:`~uavgames.delay.axis_tolerance`
+        (``stable_at_zero`` is then False).
     omega : float
         Crossing frequency [rad/s] (``0.0`` for a real root through ``s = 0``,
         ``nan`` when ``tau`` is inf or the system is unstable at 0).
@@ -47,7 +50,14 @@ class DelayMarginResult:
         ``tau (1 + 2e-3)`` (None when not applicable).
     method : str
         ``'frequency-sweep'``, ``'scan'`` (fallback: a crossing found by
-        scanning the rightmost root), ``'unstable-at-zero'``.
+        scanning the rightmost root), ``'unstable-at-zero'``, ``'marginal-at-zero'``
+        (rightmost root at ``tau = 0`` within the axis tolerance, or ``Delta(0)`` singular).
+    zero_root_for_every_tau : bool
+        ``s = 0`` is a characteristic root for every delay, so the system is
+        marginal at best for all ``tau``: retarded ``det(A0 + A1) = 0``
+        (``Delta(0) = -(A0 + A1)`` does not depend on ``tau``), distributed
+        ``det(A0 + tau A1) = 0`` identically in ``tau``; "singular" means
+        ``sigma_min <= `` the axis tolerance.  The margin is then 0.
     """
 
     tau: float
@@ -60,6 +70,7 @@ class DelayMarginResult:
     method: str
     distributed: bool
     message: str
+    zero_root_for_every_tau: bool = False
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -73,6 +84,7 @@ class DelayMarginResult:
             "method": self.method,
             "distributed": self.distributed,
             "message": self.message,
+            "zero_root_for_every_tau": self.zero_root_for_every_tau,
         }
 
 
@@ -238,6 +250,57 @@ def _polish_crossing(A0: FloatArray, A1: FloatArray, dist: bool, tau0: float, w0
     return tau0, w0
 
 
+#: The sentence appended to a margin-0 message when ``s = 0`` is a root for every delay.
+_EVERY = "; s = 0 is a characteristic root for every delay (Delta(0) singular): marginal at best for all tau"
+
+
+def _zero_root_for_every_tau(A0: FloatArray, A1: FloatArray, dist: bool) -> bool:
+    """``s = 0`` is a root for every delay: ``sigma_min(Delta(0))`` within the axis tolerance.
+
+    Retarded: ``Delta(0) = -(A0 + A1)``.  Distributed: ``Delta(0) = -(A0 + tau A1)``, and
+    ``det(A0 + tau A1)`` is a polynomial of degree ``<= n`` in ``tau``, so it vanishes
+    identically iff it vanishes at ``n + 1`` distinct delays (``tau_k = k t``, ``k = 0..n``,
+    with ``t = max(1, ||A0||) / ||A1||`` so that both terms have the same size).
+    """
+    if not dist:
+        tol = _tol(A0, A1, 0.0, False)
+        return bool(np.linalg.svd(A0 + A1, compute_uv=False)[-1] <= tol)
+    n1 = float(np.linalg.norm(A1, 2))
+    t = max(1.0, float(np.linalg.norm(A0, 2))) / n1 if n1 > 0 else 1.0
+    for k in range(A0.shape[0] + 1):
+        tau = k * t
+        tol = _tol(A0, A1, tau, True)
+        if np.linalg.svd(A0 + tau * A1, compute_uv=False)[-1] > tol:
+            return False
+    return True
+
+
+def _at_zero(A0: FloatArray, A1: FloatArray, dist: bool) -> DelayMarginResult | None:
+    """The margin-0 result when the system is not asymptotically stable at ``tau = 0``
+    (with the axis tolerance), else None."""
+    every = _zero_root_for_every_tau(A0, A1, dist)
+    what = "A0" if dist else "A0 + A1"
+    M0 = A0 if dist else A0 + A1  # the system at tau = 0 is x' = M0 x
+    a_zero = spectral_abscissa(M0)
+    tol = _tol(A0, A1, 0.0, dist)
+    singular = every or bool(np.linalg.svd(M0, compute_uv=False)[-1] <= tol)  # as stability_at at tau = 0
+    if a_zero > tol:
+        return DelayMarginResult(
+            0.0, math.nan, False, False, (), None, None, "unstable-at-zero", dist,
+            f"unstable at tau = 0 (rightmost eigenvalue real part {a_zero:.6g} > 0 of {what}, axis tolerance "
+            f"{tol:.3g}); delay margin reported as 0" + (_EVERY if every else ""), every,
+        )
+    if a_zero >= -tol or singular:
+        return DelayMarginResult(
+            0.0, math.nan, False, False, (), None, None, "marginal-at-zero", dist,
+            f"marginal at tau = 0 (rightmost eigenvalue real part {a_zero:.6g} of {what} within the axis tolerance "
+            f"{tol:.3g}, or {what} singular): not asymptotically stable, delay margin reported as 0"
+            + (_EVERY if every else ""), every,
+        )
+    return None
+
+
+
 def _alpha(A0: FloatArray, A1: FloatArray, tau: float, distributed: bool) -> float:
     r = characteristic_roots(A0, A1, tau, distributed, count=2)
     return float(np.max(r.roots.real))
@@ -279,21 +342,25 @@ def delay_margin(
     stable just below it, the margin is recomputed by scanning the rightmost
     root on ``[0, tau]`` and bisecting (``method = 'scan'``).
 
+    At ``tau = 0`` the system is ``x' = (A0 + A1) x`` (distributed ``x' = A0 x``);
+    it counts as stable there only if its spectral abscissa is below
+    ``-tol`` (:func:`~uavgames.delay.axis_tolerance`) and ``s = 0`` is not a
+    root for every delay (``zero_root_for_every_tau``); otherwise the margin
+    is 0 (``method`` ``'unstable-at-zero'`` or ``'marginal-at-zero'``), never
+    "delay independent".  E.g. ``x' = J x - J x(t - tau)`` (the seed form with
+    ``beta = -1``) has ``Delta(0) = 0``: marginal for every delay, margin 0.
+
     Returns
     -------
     DelayMarginResult
         ``tau = inf`` if no crossing exists (delay-independent); ``tau = 0``
-        with ``stable_at_zero = False`` if the system is unstable at ``tau = 0``.
+        with ``stable_at_zero = False`` if the system is unstable or marginal at ``tau = 0``.
     """
     A0m, A1m = _pair(A0, A1)
     dist = bool(distributed)
-    a_zero = spectral_abscissa(A0m if dist else A0m + A1m)
-    if a_zero >= 0:
-        return DelayMarginResult(
-            0.0, math.nan, False, False, (), None, None, "unstable-at-zero", dist,
-            f"unstable at tau = 0 (rightmost eigenvalue real part {a_zero:.6g} >= 0 of "
-            f"{'A0' if dist else 'A0 + A1'}); delay margin reported as 0",
-        )
+    at_zero = _at_zero(A0m, A1m, dist)
+    if at_zero is not None:
+        return at_zero
     blocks = _blocks(A0m, A1m)
     sweeps = [_Sweep(b.A0, b.A1, dist) for b in blocks]
     lo, hi = _omega_range(sweeps, omega_min, omega_max)
