@@ -34,11 +34,12 @@ import json
 import math
 import os
 import pathlib
+import struct
 from contextlib import contextmanager
 from types import SimpleNamespace
 
 import numpy as np
-from mcap.exceptions import EndOfFile
+from mcap.exceptions import EndOfFile, McapError
 from mcap.reader import NonSeekingReader, make_reader
 from mcap.writer import MCAP0_MAGIC, CompressionType, Writer
 
@@ -50,6 +51,16 @@ from uavgames.models.rotations import euler_to_quat
 from uavgames.sim.result import SimResult
 
 __all__ = ["write_mcap", "McapStream", "iter_recovered", "read_mcap_summary", "agent_topic_prefixes", "log_path"]
+
+try:  # what a chunk cut short raises when it is decompressed
+    from zstandard import ZstdError as _ZstdError
+except ImportError:  # pragma: no cover - depends on the environment
+    _ZstdError = ValueError
+try:
+    from lz4.frame import LZ4FrameError as _LZ4Error  # type: ignore[import-not-found]
+except ImportError:  # pragma: no cover - depends on the environment
+    _LZ4Error = ValueError
+_DECOMPRESSION_ERRORS = (_ZstdError, _LZ4Error)
 
 _SCHEMA_ENCODING = "jsonschema"
 _MESSAGE_ENCODING = "json"
@@ -522,13 +533,16 @@ def iter_recovered(path: str | os.PathLike):
     """``(schema, channel, message)`` of every complete chunk of a log, finished or not.
 
     A log whose writer was killed has no summary or footer, so ``make_reader(f).iter_messages()``
-    cannot open it; the standard linear reader (:class:`mcap.reader.NonSeekingReader`) reads it up
-    to the last complete record, which this generator stops at quietly.  Messages come in file order.
+    cannot open it; the standard linear reader (:class:`mcap.reader.NonSeekingReader`, chunk CRCs
+    checked) reads it record by record.  This generator stops quietly at the first record that
+    cannot be read -- the one the writer was writing when it died: a cut inside a record shows
+    up as an end of file, a short read or a chunk that does not decompress or fails its CRC.
+    Messages come in file order (time order for uavgames logs).
     """
     with open(path, "rb") as f:
         try:
-            yield from NonSeekingReader(f).iter_messages(log_time_order=False)
-        except EndOfFile:
+            yield from NonSeekingReader(f, validate_crcs=True).iter_messages(log_time_order=False)
+        except (EndOfFile, McapError, struct.error, ValueError, *_DECOMPRESSION_ERRORS):
             return
 
 

@@ -177,6 +177,11 @@ def _state_bounds(cfg: SimConfig) -> np.ndarray:
     return b
 
 
+def _finite(a: np.ndarray) -> np.ndarray:
+    """Per agent: all entries of the last axis finite."""
+    return np.all(np.isfinite(a), axis=-1)
+
+
 def _agents(mask: np.ndarray) -> list[int]:
     return np.flatnonzero(np.atleast_1d(mask)).tolist()
 
@@ -248,6 +253,19 @@ def _run(
         if first_failure is None:
             first_failure = (reason, why)
 
+    def overflowed(bad, why: str) -> bool:
+        """Agents whose control loop overflowed at step k: True when the whole run must stop there."""
+        nonlocal exit_reason, message, k_last
+        if k == 0:
+            raise NotFiniteError(why + ": gains, graph weights or errors too large; nothing was simulated")
+        if not independent:
+            exit_reason, message = ExitReason.DIVERGED, why + "; the run stops at the last finite sample"
+            agent_exit[bad] = ExitReason.DIVERGED.value
+            k_last = k - 1
+            return True
+        retire(bad, ExitReason.DIVERGED, why, float(times[k - 1]))
+        return False
+
     for k in range(n + 1):
         t = times[k]
         if k > 0:
@@ -263,18 +281,10 @@ def _run(
         buf.t[k] = t
         buf.states[k] = x
         buf.pos_ref[k], buf.vel_ref[k], buf.force_des[k] = pos_d, vel_d, f_d
-        overflow = alive & ~np.all(np.isfinite(f_d), axis=-1)
-        if np.any(overflow):
-            why = (f"desired force of agent(s) {_agents(overflow)} is not finite at t = {t:.4g} s (the outer loop "
-                   "overflowed: gains, graph weights or errors too large)")
-            if k == 0:
-                raise NotFiniteError(why + "; nothing was simulated")
-            if not independent:
-                exit_reason, message = ExitReason.DIVERGED, why + "; the run stops at the last finite sample"
-                agent_exit[overflow] = ExitReason.DIVERGED.value
-                k_last = k - 1
-                break
-            retire(overflow, ExitReason.DIVERGED, why, float(times[k - 1]))
+        overflow = alive & ~_finite(f_d)
+        if np.any(overflow) and overflowed(overflow, f"desired force of agent(s) {_agents(overflow)} is not finite "
+                                           f"at t = {t:.4g} s (the outer loop overflowed)"):
+            break
         infeasible = alive & ~feasible_force(f_d, params)
         if np.any(infeasible):
             if k == 0:
@@ -304,6 +314,10 @@ def _run(
                 att, x[..., EULER], x[..., OMEGA], eta_d, wdot_d, params, pid, Tc
             )  # (2.14)-(2.18)
             mu, tau = rotor_wrench(params, rotor)  # (2.19)-(2.20)
+        overflow = alive & ~(_finite(eta_d) & _finite(mu[..., None]) & _finite(tau) & _finite(rotor))
+        if np.any(overflow) and overflowed(overflow, f"commands of agent(s) {_agents(overflow)} are not finite at "
+                                           f"t = {t:.4g} s (the inversion or inner loop overflowed)"):
+            break
         buf.euler_des[k] = eta_d
         buf.thrust[k], buf.torque[k], buf.rotor_speed[k] = mu, tau, rotor
         if not np.all(alive):
