@@ -114,3 +114,9 @@ class AnalysisError(UavgamesError, RuntimeError):
 class ParameterError(UavgamesError, ValueError):
     """A parameter of a public function is out of its domain (a negative duration, an unknown
     variant, a count below 1, ...); the message says which and what is allowed."""
+
+
+class GameError(UavgamesError, ValueError):
+    """A pursuit-evasion game (seed chapter 3) has no finite smooth value or no capture: a
+    condition of Theorem 2 fails (``lambda_p <= lambda_e``, or ``lambda_p / r_p <= lambda_e / r_e``
+    on an axis), or the players start inside the capture radius; the message says which."""
