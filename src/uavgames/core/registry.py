@@ -48,10 +48,19 @@ class ScenarioKind:
         The ``kind:`` value of its scenario files.
     schema : type
         Pydantic model of a scenario file.
-    run : callable ``(scenario, progress=None) -> RunResult``
-        Builds the domain objects (``scenario.to_domain()``) and runs them; pure, writes nothing.
-    write : callable ``(result, out_dir) -> list[Path]``
-        Writes the result's files into ``out_dir`` (created); computes nothing.
+    run : callable ``(scenario, progress=None, *, stop=None, log=None) -> RunResult``
+        Builds the domain objects (``scenario.to_domain()``) and runs them; pure, writes nothing
+        itself.  ``stop`` and ``log`` are optional keyword arguments that
+        :func:`uavgames.core.runner.run_to_folder` passes when ``run`` accepts them:
+        ``stop`` (a :class:`~uavgames.sim.guard.StopFlag`) is checked at the kind's checkpoints
+        (the simulator: every control period) and ends the run with an ``interrupted`` exit reason;
+        ``log`` (a :data:`~uavgames.sim.guard.LogFactory`) is called once with the agents' topic
+        names and returns the sink the simulator streams its samples into (the MCAP log).
+    write : callable ``(result, out_dir, *, with_log=True) -> list[Path]``
+        Writes the result's files into ``out_dir`` (created); computes nothing.  Each file is written
+        to a temporary name and renamed (``core.outputs.atomic_path``); names come from
+        ``core.outputs.safe_stem``.  ``with_log=False`` (passed when ``write`` accepts it and the log
+        was streamed during the run) skips the MCAP log.
     rows : Mapping[str, Callable[[], Row]]
         The kind's ``uavgames reproduce`` rows, by experiment name (in the order they print).
     app : typer.Typer or None

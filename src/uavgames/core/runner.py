@@ -372,6 +372,7 @@ def run_to_folder(scenario, out_dir, *, progress: Progress | None = None):
         return result, outputs
     except BaseException as exc:
         log.abort()
+        shutil.rmtree(folder.staging, ignore_errors=True)
         if folder.superseded:  # our run.json is the folder's record: say how it ended
             what = f"{type(exc).__name__}: {exc}" if isinstance(exc, (UavgamesError, OSError)) else type(exc).__name__
             try:

@@ -163,10 +163,10 @@ class _Streamer:
             self.flush(k)
 
     def flush(self, k: int) -> None:
+        self.last = time.monotonic()  # counted from the start of a flush: one begins every FLUSH_SECONDS
         if self.sink is not None and k > self.sent:
             self.sink.add(self.buf.rows(self.sent, k))
             self.sent = k
-        self.last = time.monotonic()
 
 
 def _state_bounds(cfg: SimConfig) -> np.ndarray:
