@@ -1,0 +1,48 @@
+"""The bounded-velocity pursuit-evasion game of seed chapter 3 (3.9)-(3.35): the game, its exact
+value, capture analysis and a batched kinematic simulator.
+
+Modules: :mod:`~uavgames.pursuit.game` (3.9-3.19, 3.60), :mod:`~uavgames.pursuit.value` (the exact
+value and Theorem 2's conditions), :mod:`~uavgames.pursuit.capture` (Lemma 3, the Nash
+inequalities 3.26), :mod:`~uavgames.pursuit.kinematic` (simulation).  Imports no chapter-2 package.
+"""
+
+from uavgames.pursuit.capture import (
+    Lemma3Bound,
+    NashGaps,
+    captured,
+    check_theorem2,
+    lemma3_bound,
+    nash_gaps,
+)
+from uavgames.pursuit.game import (
+    PursuitGame,
+    diagonal_weights,
+    evader_policy,
+    hamiltonian,
+    hji_residual,
+    input_cost,
+    input_cost_at_policy,
+    pursuer_policy,
+    relative_position,
+)
+from uavgames.pursuit.kinematic import GameExit, KinematicResult, simulate_kinematic
+from uavgames.pursuit.value import (
+    ExactValue,
+    Theorem2Conditions,
+    closing_speed,
+    exact_value,
+    exact_value_gradient,
+    hji_scalar,
+    nash_policies,
+    nash_velocities,
+    theorem2_conditions,
+)
+
+__all__ = [
+    "PursuitGame", "diagonal_weights", "relative_position", "input_cost", "input_cost_at_policy",
+    "pursuer_policy", "evader_policy", "hamiltonian", "hji_residual",
+    "ExactValue", "Theorem2Conditions", "theorem2_conditions", "hji_scalar", "closing_speed",
+    "exact_value_gradient", "exact_value", "nash_velocities", "nash_policies",
+    "captured", "check_theorem2", "Lemma3Bound", "lemma3_bound", "NashGaps", "nash_gaps",
+    "GameExit", "KinematicResult", "simulate_kinematic",
+]
