@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 #: pe-5-4: lambda_p = 5, lambda_e = 4, Q = 3 I, R_p = 0.1 I, R_e = 0.125 I, r_p + r_e = 0.25 m (3 axes).
-PE_5_4 = dict(lam_p=5.0, lam_e=4.0, Q=3.0 * np.eye(3), R_p=0.1 * np.eye(3), R_e=0.125 * np.eye(3))
+PE_5_4 = {"lam_p": 5.0, "lam_e": 4.0, "Q": 3.0 * np.eye(3), "R_p": 0.1 * np.eye(3), "R_e": 0.125 * np.eye(3)}
 #: pe-10-9 (text of section 3.6); the caption of Fig. 19 says 10/8.
 PE_10_9 = dict(PE_5_4, lam_p=10.0, lam_e=9.0)
 PE_10_8 = dict(PE_5_4, lam_p=10.0, lam_e=8.0)

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from pursuit_cases import PE_5_4, PE_10_9, params
 from scipy.integrate import quad
 
-from pursuit_cases import PE_5_4, PE_10_9, params
 from uavgames.errors import NotFiniteError, NotPositiveDefiniteError, ParameterError, ShapeError
 from uavgames.pursuit import (
     PursuitGame,
@@ -73,7 +73,7 @@ def test_corrected_3_60_equals_U_of_the_policy_and_the_seed_form_does_not(who, l
 def test_policies_are_the_stationary_saddle_point_of_the_hamiltonian(game):
     """(3.17) minimises H over v_p, (3.18) maximises it over v_e: same sign, both along -grad."""
     rng = np.random.default_rng(RNG_SEED)
-    lam_p, lam_e, Q, R_p, R_e = params(game)
+    lam_p, lam_e, _, R_p, R_e = params(game)
     delta = rng.normal(size=(20, 3))
     grad = rng.normal(scale=0.15, size=(20, 3))  # |p / 2r| ~ 1: the policies are not saturated
     vp, ve = pursuer_policy(grad, lam_p, R_p), evader_policy(grad, lam_e, R_e)
@@ -96,7 +96,7 @@ def test_policies_are_the_stationary_saddle_point_of_the_hamiltonian(game):
 
 def test_opposite_signs_are_not_a_saddle_point():
     """The evader's stationarity has the same sign as the pursuer's; flipping it breaks the saddle."""
-    lam_p, lam_e, Q, R_p, R_e = params(PE_5_4)
+    lam_p, lam_e, _, R_p, R_e = params(PE_5_4)
     grad = np.array([[1.0, -2.0, 0.5]])
     delta = np.zeros((1, 3))
     vp = pursuer_policy(grad, lam_p, R_p)
@@ -108,7 +108,7 @@ def test_opposite_signs_are_not_a_saddle_point():
 
 def test_hji_residual_is_the_hamiltonian_at_the_policies():
     rng = np.random.default_rng(RNG_SEED)
-    lam_p, lam_e, Q, R_p, R_e = params(PE_5_4)
+    lam_p, lam_e, _, R_p, R_e = params(PE_5_4)
     delta, grad = rng.normal(size=(7, 3)), rng.normal(size=(7, 3))
     H = hamiltonian(delta, grad, pursuer_policy(grad, lam_p, R_p), evader_policy(grad, lam_e, R_e), *params(PE_5_4))
     np.testing.assert_allclose(hji_residual(delta, grad, *params(PE_5_4)), H, rtol=1e-13)

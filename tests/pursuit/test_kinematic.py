@@ -6,13 +6,12 @@ import dataclasses
 
 import numpy as np
 import pytest
+from pursuit_cases import CAPTURE_RADIUS, DELTA0, PE_5_4, PE_10_8, PE_10_9, log_cosh_oracle, params
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
-from pursuit_cases import CAPTURE_RADIUS, DELTA0, PE_5_4, PE_10_8, PE_10_9, log_cosh_oracle, params
 from uavgames.errors import BudgetError, GameError, NotFiniteError, ParameterError, ShapeError
-from uavgames.pursuit import ExactValue, GameExit, nash_policies, simulate_kinematic
-from uavgames.pursuit import kinematic
+from uavgames.pursuit import ExactValue, GameExit, kinematic, nash_policies, simulate_kinematic
 
 SEEDS = {"pe-5-4": PE_5_4, "pe-10-9": PE_10_9, "pe-10-8": PE_10_8}
 
@@ -113,8 +112,8 @@ def test_bad_inputs_are_named_errors():
         simulate_kinematic(np.array([[np.nan, 1.0, 0.0]]), pp, pe, 0.01, 1.0, capture_radius=CAPTURE_RADIUS)
     with pytest.raises(ShapeError):
         simulate_kinematic((np.ones((2, 3)), np.ones((3, 3))), pp, pe, 0.01, 1.0, capture_radius=CAPTURE_RADIUS)
-    for kw in (dict(dt=0.0), dict(dt=np.nan), dict(t_final=-1.0)):
-        args = dict(dt=0.01, t_final=1.0) | kw
+    for kw in ({"dt": 0.0}, {"dt": np.nan}, {"t_final": -1.0}):
+        args = {"dt": 0.01, "t_final": 1.0} | kw
         with pytest.raises(ParameterError):
             simulate_kinematic(DELTA0, pp, pe, args["dt"], args["t_final"], capture_radius=CAPTURE_RADIUS)
     with pytest.raises(ParameterError):

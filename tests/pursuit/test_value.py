@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from pursuit_cases import PE_5_4, PE_10_8, PE_10_9, log_cosh_oracle, params
 from scipy.integrate import quad
 from scipy.optimize import brentq
 
-from pursuit_cases import PE_5_4, PE_10_8, PE_10_9, log_cosh_oracle, params
 from uavgames.errors import GameError, NotFiniteError, ParameterError, ShapeError
 from uavgames.pursuit import (
     ExactValue,
@@ -25,9 +25,9 @@ SEEDS = {"pe-5-4": PE_5_4, "pe-10-9": PE_10_9, "pe-10-8": PE_10_8}
 #: seed-like games and ones that stress the solver: r_e < r_p (the seed's condition fails but the value
 #: exists), near the borderline lambda_p / r_p = lambda_e / r_e, widely different weights per axis.
 OTHER = {
-    "re<rp": dict(lam_p=5.0, lam_e=4.0, Q=np.ones(3), R_p=np.full(3, 0.1), R_e=np.full(3, 0.09)),
-    "near-borderline": dict(lam_p=5.0, lam_e=4.0, Q=[3.0], R_p=[0.1], R_e=[0.0801]),
-    "mixed-axes": dict(lam_p=2.0, lam_e=1.0, Q=[0.5, 3.0, 10.0], R_p=[1.0, 0.01, 0.1], R_e=[0.6, 2.0, 0.1]),
+    "re<rp": {"lam_p": 5.0, "lam_e": 4.0, "Q": np.ones(3), "R_p": np.full(3, 0.1), "R_e": np.full(3, 0.09)},
+    "near-borderline": {"lam_p": 5.0, "lam_e": 4.0, "Q": [3.0], "R_p": [0.1], "R_e": [0.0801]},
+    "mixed-axes": {"lam_p": 2.0, "lam_e": 1.0, "Q": [0.5, 3.0, 10.0], "R_p": [1.0, 0.01, 0.1], "R_e": [0.6, 2.0, 0.1]},
 }
 GAMES = {**SEEDS, **OTHER}
 
@@ -87,7 +87,7 @@ def test_value_matches_quadrature_of_an_independent_gradient(name):
 
 
 def test_closed_form_for_equal_weights_matches_the_newton_root():
-    game_eq = dict(lam_p=5.0, lam_e=4.0, Q=np.full(3, 3.0), R_p=np.full(3, 0.1), R_e=np.full(3, 0.1))
+    game_eq = {"lam_p": 5.0, "lam_e": 4.0, "Q": np.full(3, 3.0), "R_p": np.full(3, 0.1), "R_e": np.full(3, 0.1)}
     ev = ExactValue.of(*params(game_eq))
     s = np.geomspace(1e-7, 1e3, 40)
     p_closed = ev.gradient(np.stack([s, -s, s], axis=1))

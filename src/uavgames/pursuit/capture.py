@@ -19,7 +19,7 @@ from uavgames.pursuit.game import input_cost
 from uavgames.pursuit.value import ExactValue, Theorem2Conditions
 from uavgames.sim.integrate import rk4_step
 
-__all__ = ["captured", "check_theorem2", "Lemma3Bound", "lemma3_bound", "NashGaps", "nash_gaps"]
+__all__ = ["Lemma3Bound", "NashGaps", "captured", "check_theorem2", "lemma3_bound", "nash_gaps"]
 
 _GOLDEN = (np.sqrt(5.0) - 1.0) / 2.0
 

@@ -40,14 +40,14 @@ from uavgames.errors import NotFiniteError, NotPositiveDefiniteError, ParameterE
 __all__ = [
     "PursuitGame",
     "diagonal_weights",
-    "relative_position",
-    "input_cost",
-    "input_cost_at_policy",
-    "pursuer_policy",
     "evader_policy",
     "hamiltonian",
     "hji_residual",
+    "input_cost",
+    "input_cost_at_policy",
     "log_cosh",
+    "pursuer_policy",
+    "relative_position",
 ]
 
 #: Below this |x| = |v / lam| the small-argument form of U is used (no cancellation).

@@ -17,9 +17,9 @@ evaluated in closed loop at every stage.  Each game stops on its own:
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from enum import Enum
-from typing import Callable
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -28,7 +28,7 @@ from uavgames.core.arrays import readonly
 from uavgames.errors import BudgetError, GameError, NotFiniteError, ParameterError, ShapeError
 from uavgames.sim.integrate import rk4_step
 
-__all__ = ["GameExit", "KinematicResult", "simulate_kinematic", "MAX_STORED_BYTES"]
+__all__ = ["MAX_STORED_BYTES", "GameExit", "KinematicResult", "simulate_kinematic"]
 
 Policy = Callable[[NDArray], NDArray]
 
@@ -217,7 +217,7 @@ def simulate_kinematic(start: ArrayLike | tuple[ArrayLike, ArrayLike], policy_p:
 
 
 def _run(xp, xe, f, dt, t_final, n_steps, radius, max_distance, sample_every) -> KinematicResult:
-    G, n = xp.shape
+    G = xp.shape[0]
     x = np.stack([xp, xe], axis=1)
     active = np.ones(G, dtype=bool)
     exits = [GameExit.TIME_LIMIT] * G

@@ -36,8 +36,8 @@ integral is exact.  Accuracy: ~1e-15 relative (tested against ``scipy.integrate.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -47,15 +47,15 @@ from uavgames.errors import ConvergenceError, GameError, NotFiniteError
 from uavgames.pursuit.game import PursuitGame, log_cosh
 
 __all__ = [
-    "Theorem2Conditions",
     "ExactValue",
-    "theorem2_conditions",
-    "hji_scalar",
+    "Theorem2Conditions",
     "closing_speed",
-    "exact_value_gradient",
     "exact_value",
-    "nash_velocities",
+    "exact_value_gradient",
+    "hji_scalar",
     "nash_policies",
+    "nash_velocities",
+    "theorem2_conditions",
 ]
 
 Policy = Callable[[NDArray], NDArray]
