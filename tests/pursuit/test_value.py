@@ -168,6 +168,8 @@ def test_bad_inputs_are_named_errors():
         ev.gradient([np.nan, 0.0, 1.0])
     with pytest.raises(ShapeError):
         ev.value(np.ones(2))
+    with pytest.raises(NotFiniteError, match="overflows"):
+        ev.gradient([1e200, 0.0, 0.0])
     with pytest.raises(ParameterError):
         exact_value(np.ones(3), 5.0, 4.0, np.array([[3.0, 1.0, 0], [1.0, 3.0, 0], [0, 0, 3.0]]), 0.1 * np.ones(3),
                     0.125 * np.ones(3))

@@ -232,7 +232,11 @@ class ExactValue:
     def gradient(self, delta: ArrayLike) -> NDArray:
         """``grad V(delta)``, same shape as ``delta`` (odd in each component)."""
         d = self._delta(delta)
-        return np.sign(d) * self._abs_p(self.game.q * d * d)
+        with np.errstate(over="ignore"):
+            c = self.game.q * d * d
+        if not np.all(np.isfinite(c)):
+            raise NotFiniteError(f"q delta^2 overflows for |delta| up to {np.max(np.abs(d)):.3g} m; rescale the problem")
+        return np.sign(d) * self._abs_p(c)
 
     def delta_of_p(self, p: ArrayLike) -> NDArray:
         """Inverse of :meth:`gradient`: ``delta = sign(p) sqrt(G(p) / q)`` (closed form)."""
