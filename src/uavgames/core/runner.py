@@ -246,7 +246,7 @@ class _Folder:
                 finals.append(self.path / Path(p).resolve().relative_to(self.staging.resolve()))
             except ValueError:
                 raise OutputError(f"the kind wrote {p} outside its output folder {self.staging}") from None
-        self.files += finals
+        self.files += [f for f in finals if f not in self.files]
         self.record(RunStatus.RUNNING)
         with output_errors(self.path):
             for src, dst in zip(staged, finals):
@@ -321,7 +321,9 @@ def _write_files(kind, result, folder: _Folder, log: _StreamedLog) -> list[Path]
     kwargs = {"with_log": False} if streamed and _accepts(kind.write, "with_log") else {}
     staged = [Path(p) for p in kind.write(result, folder.staging, **kwargs)]
     finals = folder.publish(staged)
-    return ([log.stream.path] if streamed else []) + finals
+    if not streamed:
+        return finals
+    return [log.stream.path] + [p for p in finals if p != log.stream.path]  # a kind that rewrote it: listed once
 
 
 def run_to_folder(scenario, out_dir, *, progress: Progress | None = None):
