@@ -436,7 +436,8 @@ def _messages(samples, chans: list[tuple[int, int, int, int]], first: int):
         pos_err_norm = np.linalg.norm(pos_err, axis=-1)
     pos_l, quat_l, eta_l, eta_des_l = _tolist(pos), _tolist(quat), _tolist(eta), _tolist(samples.euler_des)
     thrust_l, torque_l, rotor_l = _tolist(samples.thrust), _tolist(samples.torque), _tolist(samples.rotor_speed)
-    fdes_l, perr_l, perr_n_l, verr_l = _tolist(samples.force_des), _tolist(pos_err), _tolist(pos_err_norm), _tolist(vel_err)
+    fdes_l, perr_l, verr_l = _tolist(samples.force_des), _tolist(pos_err), _tolist(vel_err)
+    perr_n_l = _tolist(pos_err_norm)
     for i, (ns, ts) in enumerate(zip(t_ns, t_s)):
         seq = first + i
         stamp = {"sec": ns // 1_000_000_000, "nsec": ns % 1_000_000_000}
