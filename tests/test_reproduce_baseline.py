@@ -36,15 +36,17 @@ def _same(before: str, after: str) -> bool:
 
 @pytest.fixture(scope="module")
 def rows():
-    return [r.to_dict() for r in run_rows()]
+    return [r.to_dict() for r in run_rows(list(experiments())[: len(BASELINE)])]
 
 
 def test_same_experiments_in_the_same_order():
-    assert list(experiments())[: len(BASELINE)] and len(experiments()) == len(BASELINE)
+    """The baseline's rows come first, in their order; kinds added since append theirs."""
+    names = list(experiments())
+    assert len(names) >= len(BASELINE) and all(not n.startswith("pursuit") for n in names[: len(BASELINE)])
 
 
 def test_rows_match_the_baseline(rows):
-    assert len(rows) == len(BASELINE)
+    assert [r["experiment"] for r in rows[: len(BASELINE)]] == [r["experiment"] for r in BASELINE]
     for before, after in zip(BASELINE, rows):
         assert set(after) == set(before)
         for key in ("experiment", "seed", "verdict"):

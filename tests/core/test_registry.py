@@ -40,7 +40,7 @@ def test_a_new_kind_is_one_registry_line(toy_line, tmp_path):
 def test_unknown_kind_is_a_named_error(tmp_path):
     scn = tmp_path / "x.yaml"
     scn.write_text("name: x\nkind: pursuit-someday\n")
-    with pytest.raises(ScenarioError, match="unknown kind 'pursuit-someday'; choose one of single, formation, hinf"):
+    with pytest.raises(ScenarioError, match="unknown kind 'pursuit-someday'; choose one of single, formation, hinf, pursuit"):
         registry.load_scenario(scn)
 
 

@@ -28,6 +28,7 @@ def _strict(args, code=0):
 @pytest.mark.parametrize("args", [
     ["run", "single-circle", "--set", "sim.t_final=1"],
     ["run", "formation-directed-delay", "--set", "sim.t_final=1", "--set", "seed_form.t_final=5"],
+    ["run", "pe-5-4-suboptimal", "--set", "sim.t_final=2"],  # not captured: capture_time_s is null
     ["analyze", "formation-directed"],  # beta_max_delay_independent is unbounded here
     ["formation", "analyze", "formation-directed-delay", "--model", "physical"],
     ["hinf", "design", "f16-lateral", "--method", "alg1"],

@@ -32,6 +32,7 @@ KINDS: dict[str, str] = {
     "single": "uavgames.single.kind",
     "formation": "uavgames.formation.kind",
     "hinf": "uavgames.hinf.kind",
+    "pursuit": "uavgames.pursuit.kind",
 }
 
 #: kind of a scenario file without a ``kind`` key

@@ -1,0 +1,70 @@
+"""The MCAP log of a pursuit game: both players' poses, the game state and the run summary
+(JSON messages; opens in Foxglove and PlotJuggler like the quadrotor logs)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+from mcap.writer import Writer
+
+from uavgames.core.jsonio import to_jsonable
+from uavgames.core.outputs import atomic_path
+from uavgames.io.mcaplog import POSE_IN_FRAME_SCHEMA, SUMMARY_SCHEMA, log_path
+
+__all__ = ["write_pursuit_mcap", "GAME_STATE_SCHEMA", "PLAYERS"]
+
+PLAYERS = ("pursuer", "evader")
+
+_VEC = {"type": "array", "items": {"type": ["number", "null"]}}
+GAME_STATE_SCHEMA: dict = {
+    "title": "uavgames.PursuitState",
+    "description": "Relative position delta = xi_p - xi_e (3.10), its norm and both players' velocities",
+    "type": "object",
+    "properties": {"timestamp_s": {"type": "number"}, "delta_m": _VEC, "distance_m": {"type": "number"},
+                   "v_pursuer_m_s": _VEC, "v_evader_m_s": _VEC},
+}
+
+
+def _pose(ns: int, p: np.ndarray) -> dict:
+    return {"timestamp": {"sec": ns // 1_000_000_000, "nsec": ns % 1_000_000_000}, "frame_id": "world",
+            "pose": {"position": {"x": float(p[0]), "y": float(p[1]), "z": float(p[2])},
+                     "orientation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0}}}
+
+
+def _summary_metrics(metrics) -> dict:
+    """Numbers only (the summary schema): a bool is 1.0 / 0.0, a missing value ``null``."""
+    return {k: (float(v) if isinstance(v, bool) else v) for k, v in to_jsonable(dict(metrics)).items()}
+
+
+def write_pursuit_mcap(result, out_dir: Path) -> Path:
+    """Write ``<name>.mcap`` (to a temporary name, then renamed) and return its path."""
+    g, scn = result.game, result.config
+    path = log_path(out_dir, scn.name)
+    ns = np.round(g.t * 1e9).astype(np.int64)
+    with atomic_path(path) as tmp, open(tmp, "wb") as f:
+        w = Writer(f)
+        w.start(profile="", library="uavgames")
+        pose_schema = w.register_schema("foxglove.PoseInFrame", "jsonschema", json.dumps(POSE_IN_FRAME_SCHEMA).encode())
+        state_schema = w.register_schema("uavgames.PursuitState", "jsonschema", json.dumps(GAME_STATE_SCHEMA).encode())
+        sum_schema = w.register_schema("uavgames.RunSummary", "jsonschema", json.dumps(SUMMARY_SCHEMA).encode())
+        chans = [w.register_channel(f"/{p}/pose", "json", pose_schema) for p in PLAYERS]
+        state = w.register_channel("/game/state", "json", state_schema)
+        summary = w.register_channel("/run/summary", "json", sum_schema)
+        delta = g.delta[:, 0]
+        for i, t_ns in enumerate(ns.tolist()):
+            for c, xi in zip(chans, (g.xi_p[i, 0], g.xi_e[i, 0])):
+                w.add_message(c, log_time=t_ns, publish_time=t_ns, sequence=i, data=json.dumps(_pose(t_ns, xi)).encode())
+            msg = {"timestamp_s": float(g.t[i]), "delta_m": delta[i].tolist(),
+                   "distance_m": float(np.linalg.norm(delta[i])), "v_pursuer_m_s": g.v_p[i, 0].tolist(),
+                   "v_evader_m_s": g.v_e[i, 0].tolist()}
+            w.add_message(state, log_time=t_ns, publish_time=t_ns, sequence=i, data=json.dumps(msg).encode())
+        end = int(ns[-1]) if ns.size else 0
+        body = {"scenario": scn.name, "exit_reason": result.exit_reason.value, "message": result.message,
+                "metrics": _summary_metrics(result.metrics)}
+        w.add_message(summary, log_time=end, publish_time=end, sequence=0,
+                      data=json.dumps(body, allow_nan=False).encode())
+        w.add_metadata("uavgames", {"scenario": scn.name, "kind": scn.kind})
+        w.finish()
+    return path

@@ -1,0 +1,92 @@
+"""Kind ``pursuit``: run a game -> frozen :class:`PursuitRun`; write its log, figures and summary."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from uavgames.core.registry import Progress
+from uavgames.core.result import RunResult, write_summary
+from uavgames.pursuit.capture import Lemma3Bound, lemma3_bound
+from uavgames.pursuit.figures import pursuit_figures
+from uavgames.pursuit.kinematic import GameExit, KinematicResult, simulate_kinematic
+from uavgames.pursuit.log import write_pursuit_mcap
+from uavgames.pursuit.schema import BuiltGame
+from uavgames.pursuit.value import ExactValue
+
+__all__ = ["PursuitRun", "run", "write", "flee_policy"]
+
+
+@dataclass(frozen=True, eq=False)
+class PursuitRun(RunResult):
+    """One game: the kinematic trajectories, the exact value it was played with, the Lemma 3 bound.
+
+    Metrics: ``captured`` (bool), ``capture_time_s`` (``None`` when not captured),
+    ``capture_time_bound_s`` (Lemma 3 (3.35) under Nash play; ``None`` when the evader does not
+    play Nash, where the lemma says nothing), ``min_distance_m``, ``initial_distance_m``,
+    ``value_at_start`` (``V(delta0)``), ``max_speed_pursuer_m_s`` / ``max_speed_evader_m_s``
+    (largest per-axis speed played: at most ``lambda``).
+    """
+
+    game: KinematicResult | None = None
+    value: ExactValue | None = None
+    bound: Lemma3Bound | None = None
+
+
+def flee_policy(xi_p0: np.ndarray, xi_e0: np.ndarray, lam_e: float):
+    """The evader that ignores the game: full per-axis speed ``lambda_e`` straight away from the
+    pursuer's start, ``v_e = lambda_e (xi_e0 - xi_p0) / |xi_e0 - xi_p0|_inf`` (constant)."""
+    away = np.asarray(xi_e0, float) - np.asarray(xi_p0, float)
+    v = lam_e * away / np.max(np.abs(away))
+
+    def policy(delta: np.ndarray) -> np.ndarray:
+        return np.broadcast_to(v, np.shape(delta)).copy()
+
+    return policy
+
+
+def _metrics(b: BuiltGame, g: KinematicResult, bound: Lemma3Bound | None, ev: ExactValue) -> dict:
+    delta0 = b.xi_p0 - b.xi_e0
+    return {
+        "captured": bool(g.captured[0]),
+        "capture_time_s": float(g.t_capture[0]) if g.captured[0] else None,
+        "capture_time_bound_s": None if bound is None else float(bound.t_bound[0]),
+        "min_distance_m": float(g.min_distance[0]),
+        "initial_distance_m": float(np.linalg.norm(delta0)),
+        "value_at_start": float(ev.value(delta0)),
+        "max_speed_pursuer_m_s": float(np.max(np.abs(g.v_p))),
+        "max_speed_evader_m_s": float(np.max(np.abs(g.v_e))),
+    }
+
+
+def run(scn, progress: Progress | None = None) -> PursuitRun:
+    """Play the game with the exact Nash pursuer (3.17) against the chosen evader."""
+    b = scn.to_domain()
+    ev = ExactValue.of_game(b.game)
+    pol_p, pol_e = ev.policies()
+    if b.evader == "flee":
+        pol_e = flee_policy(b.xi_p0, b.xi_e0, b.game.lam_e)
+    g = simulate_kinematic((b.xi_p0[None], b.xi_e0[None]), pol_p, pol_e, b.dt, b.t_final,
+                           capture_radius=b.capture_radius)
+    bound = None
+    if b.evader == "nash":
+        bound = lemma3_bound((b.xi_p0 - b.xi_e0)[None], b.game.lam_p, b.game.lam_e, b.game.q, b.game.r_p,
+                             b.game.r_e, b.capture_radius)
+    if progress is not None:
+        progress(1.0)
+    reason = g.exit_reason[0]
+    message = (f"captured at t = {g.t_capture[0]:.6g} s" if reason is GameExit.CAPTURED
+               else f"{reason.value} at t = {g.t_end[0]:.6g} s, closest approach {g.min_distance[0]:.4g} m")
+    return PursuitRun(scn, reason, message, _metrics(b, g, bound, ev), game=g, value=ev, bound=bound)
+
+
+def write(result: PursuitRun, out_dir: Path) -> list[Path]:
+    """MCAP log (``/pursuer/pose``, ``/evader/pose``, ``/game/state``, ``/run/summary``), figures
+    like Figs 17-18 and ``<name>-summary.json``."""
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    paths = [write_pursuit_mcap(result, out_dir)]
+    paths += pursuit_figures(result, out_dir)
+    return paths + [write_summary(result, out_dir)]

@@ -1,0 +1,95 @@
+"""Schema of kind ``pursuit``: the bounded-velocity pursuit-evasion game of seed chapter 3."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+from pydantic import model_validator
+
+from uavgames.core.schema import Model, PosFloat, PosVec3, ScenarioHeader, Vec3
+from uavgames.pursuit.capture import check_theorem2
+from uavgames.pursuit.game import PursuitGame
+
+__all__ = ["PlayerConfig", "PlayersConfig", "GameConfig", "PursuitSimSettings", "PursuitScenario", "BuiltGame",
+           "EVADER_POLICIES"]
+
+#: what the evader plays: ``nash`` (3.18), or ``flee`` -- it ignores the game and runs at its full
+#: per-axis speed ``lambda_e`` straight away from the pursuer's start (a constant velocity, open
+#: loop: the "sub-optimal" evader of Fig. 17(a), whose policy the seed does not print)
+EVADER_POLICIES = ("nash", "flee")
+
+
+class PlayerConfig(Model):
+    """A player's start (Earth frame, z up) [m]."""
+
+    position: Vec3 = (0.0, 0.0, 0.0)
+
+
+class PlayersConfig(Model):
+    pursuer: PlayerConfig = PlayerConfig(position=(0.0, 0.0, 0.0))
+    evader: PlayerConfig = PlayerConfig(position=(2.0, 1.5, 1.0))
+
+
+class GameConfig(Model):
+    """Bounds and weights of (3.11)-(3.13) (per axis) and how the players are simulated."""
+
+    lambda_p: PosFloat = 5.0
+    lambda_e: PosFloat = 4.0
+    Q: PosVec3 = (3.0, 3.0, 3.0)
+    R_p: PosVec3 = (0.1, 0.1, 0.1)
+    R_e: PosVec3 = (0.125, 0.125, 0.125)
+    capture_radius: PosFloat = 0.25  #: r_p + r_e [m]
+    dynamics: Literal["kinematic"] = "kinematic"
+    policy: Literal["exact"] = "exact"
+    evader: Literal["nash", "flee"] = "nash"
+
+
+class PursuitSimSettings(Model):
+    """Fixed RK4 step and time limit [s]."""
+
+    dt: PosFloat = 0.01
+    t_final: PosFloat = 20.0
+
+    @model_validator(mode="after")
+    def _steps(self) -> "PursuitSimSettings":
+        if not self.dt <= self.t_final / 10:
+            raise ValueError(f"dt = {self.dt:g} s leaves fewer than 10 steps in t_final = {self.t_final:g} s")
+        return self
+
+
+@dataclass(frozen=True)
+class BuiltGame:
+    """The domain objects of a pursuit scenario."""
+
+    game: PursuitGame
+    xi_p0: np.ndarray
+    xi_e0: np.ndarray
+    capture_radius: float
+    evader: str
+    dt: float
+    t_final: float
+
+
+class PursuitScenario(ScenarioHeader):
+    """A pursuit-evasion game (seed chapter 3, Figs 17-19)."""
+
+    kind: Literal["pursuit"]
+    players: PlayersConfig = PlayersConfig()
+    game: GameConfig = GameConfig()
+    sim: PursuitSimSettings = PursuitSimSettings()
+
+    @model_validator(mode="after")
+    def _theorem2(self) -> "PursuitScenario":
+        """Theorem 2's conditions and the start outside the capture radius, before any compute."""
+        g = self.game
+        delta0 = np.subtract(self.players.pursuer.position, self.players.evader.position)
+        check_theorem2(g.lambda_p, g.lambda_e, g.Q, g.R_p, g.R_e, capture_radius=g.capture_radius, delta0=delta0)
+        return self
+
+    def to_domain(self) -> BuiltGame:
+        g = self.game
+        game = PursuitGame.from_weights(g.lambda_p, g.lambda_e, g.Q, g.R_p, g.R_e)
+        return BuiltGame(game, np.array(self.players.pursuer.position, float), np.array(self.players.evader.position,
+                         float), g.capture_radius, g.evader, self.sim.dt, self.sim.t_final)

@@ -1,0 +1,20 @@
+# Pursuit-evasion game of seed chapter 3 (section 3.6): Q = 3 I, R_p = 0.1 I, R_e = 0.125 I,
+# r_p + r_e = 0.25 m.  The seed prints no initial positions: the start below is our choice.
+name: pe-5-4
+description: "exact Nash pursuer (3.17) against the Nash evader (3.18), lambda_p = 5, lambda_e = 4 (Figs 17b/d, 18)"
+seed_figure: "Figs 17b, 18"
+kind: pursuit
+players:
+  pursuer: {position: [0.0, 0.0, 0.0]}
+  evader: {position: [2.0, 1.5, 1.0]}
+game:
+  lambda_p: 5.0
+  lambda_e: 4.0
+  Q: [3.0, 3.0, 3.0]
+  R_p: [0.1, 0.1, 0.1]
+  R_e: [0.125, 0.125, 0.125]
+  capture_radius: 0.25
+  evader: nash
+sim:
+  dt: 0.01
+  t_final: 20.0
