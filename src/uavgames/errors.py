@@ -120,3 +120,7 @@ class GameError(UavgamesError, ValueError):
     """A pursuit-evasion game (seed chapter 3) has no finite smooth value or no capture: a
     condition of Theorem 2 fails (``lambda_p <= lambda_e``, or ``lambda_p / r_p <= lambda_e / r_e``
     on an axis), or the players start inside the capture radius; the message says which."""
+
+
+class MissingExtraError(UavgamesError, ImportError):
+    """An optional dependency of uavgames is not installed; the message names the extra to install."""

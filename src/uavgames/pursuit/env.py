@@ -63,16 +63,12 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from uavgames.core.registry import load_scenario
-from uavgames.errors import GameError, NotFiniteError, ParameterError, ScenarioError, ShapeError, UavgamesError
+from uavgames.errors import GameError, MissingExtraError, NotFiniteError, ParameterError, ScenarioError, ShapeError
 from uavgames.pursuit.game import PursuitGame, input_cost
 from uavgames.pursuit.kinematic import GameExit, simulate_kinematic
 from uavgames.pursuit.schema import BuiltGame
 from uavgames.pursuit.value import ExactValue
 from uavgames.sim.integrate import rk4_step
-
-
-class MissingExtraError(UavgamesError, ImportError):
-    """An optional dependency of uavgames is not installed; the message names the extra to install."""
 
 
 try:
