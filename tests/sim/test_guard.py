@@ -79,10 +79,10 @@ def test_budget_numbers():
         check_budget(10, (1,), STEP_BUDGET + 1, 0.002, 1e-9)
 
 
-@pytest.mark.parametrize("name", [n for n in builtin_names() if not n.startswith("hinf")])
-def test_every_builtin_scenario_is_within_budget(name):
-    cfg = load_scenario(name).to_domain().config
-    n_agents = load_scenario(name).to_domain().x0.shape[0]
+@pytest.mark.parametrize("name", [n for n in builtin_names() if load_scenario(n).kind in ("single", "formation")])
+def test_every_builtin_quadrotor_scenario_is_within_budget(name):
+    built = load_scenario(name).to_domain()
+    cfg, n_agents = built.config, built.x0.shape[0]
     check_budget(cfg.n_control + 1, (n_agents,), cfg.n_control * cfg.substeps, cfg.control_dt, cfg.dt)
     assert n_agents * cfg.n_control * cfg.substeps <= 4 * 30_001
 
