@@ -169,10 +169,11 @@ def test_output_error_is_an_oserror():
 
 # ------------------------------------------------------------------ file names stay inside the folder
 
-@pytest.mark.parametrize("name", ["../../escape", "/tmp/abs-escape", "a/b", "nul\x00x", "esc\x1b[31m", "..", ".hid"])
+@pytest.mark.parametrize("name", ["../../escape", "<abs>", "a/b", "nul\x00x", "esc\x1b[31m", "..", ".hid"])
 def test_unsafe_names_never_leave_the_folder(tmp_path, name, monkeypatch):
     """The schema refuses such names (ScenarioError); the writers refuse them again (OutputError)
     for a scenario that skipped validation."""
+    name = name.replace("<abs>", str(tmp_path / "abs-escape"))  # an absolute name
     out = tmp_path / "deep" / "out"
     before = _tree(tmp_path)
     scn_file = tmp_path / "bad.yaml"
@@ -184,7 +185,6 @@ def test_unsafe_names_never_leave_the_folder(tmp_path, name, monkeypatch):
     with pytest.raises(OutputError, match="cannot be used in an output file name"):
         run_to_folder(bypassed, out)
     assert _outside(tmp_path, before | {"bad.yaml"}, out) == set()
-    assert not Path("/tmp/abs-escape.mcap").exists()
 
 
 def test_writers_guard_their_names(tmp_path):
