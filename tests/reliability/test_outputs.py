@@ -148,19 +148,9 @@ def test_out_cannot_be_created(no_compute):
 
 
 def test_out_exists_but_is_not_writable(no_compute):
-    # /proc/self is a folder that no process (root included) can create files in
+    # /proc/self is a folder that no process, root included, can create files in (a chmod-ed folder
+    # would not do: root writes into it anyway, and the suite runs as root in CI)
     _fails(["single-circle", "--out", "/proc/self"], "OutputError", "is not writable")
-
-
-@pytest.mark.skipif(os.geteuid() == 0, reason="root writes into read-only folders")
-def test_out_is_read_only(tmp_path, no_compute):
-    out = tmp_path / "ro"
-    out.mkdir()
-    out.chmod(0o500)
-    try:
-        _fails(["single-circle", "--out", str(out)], "OutputError", "is not writable")
-    finally:
-        out.chmod(0o700)
 
 
 def test_output_error_is_an_oserror():
