@@ -85,7 +85,7 @@ def test_fleeing_evader_is_not_captured_and_settles_at_the_predicted_offset():
     (["game.Q=[3, 0, 3]"], "game.Q"),
     (["players.evader.position=[0.1, 0.0, 0.0]"], "capture"),
     (["players.pursuer.position=[.nan, 0, 0]"], "players.pursuer.position"),
-    (["game.dynamics=rigid_body"], "game.dynamics"),
+    (["game.dynamics=quadrotor"], "game.dynamics"),
     (["game.evader=bogus"], "game.evader"),
     (["sim.dt=5"], "fewer than 10 steps"),
 ])
@@ -95,3 +95,19 @@ def test_bad_games_are_named_errors(overrides, match):
         args += ["--set", o]
     code, out = _run_json(args)
     assert code == 2 and out["error"] == "ScenarioError" and match in out["message"], out
+
+
+def test_rigid_body_players_track_and_capture(tmp_path):
+    code, out = _run_json(["run", "pe-5-4-rigid", "--out", str(tmp_path)])
+    assert code == 0 and out["exit_reason"] == "captured", out
+    m = out["metrics"]
+    assert m["capture_time_bound_s"] is None  # Lemma 3 is about kinematic players
+    kin = run(load_scenario("pe-5-4")).metrics["capture_time_s"]
+    assert kin < m["capture_time_s"] < 2 * kin  # dynamics lag the kinematic game, but not without bound
+    assert m["final_velocity_error_m_s"] < 0.1 and m["max_attitude_error_rad"] < 1e-3
+    r = run(load_scenario("pe-5-4-rigid"))
+    # the logged positions are the rigid bodies' own
+    with open(tmp_path / "pe-5-4-rigid.mcap", "rb") as f:
+        poses = [json.loads(msg.data) for _s, ch, msg in make_reader(f).iter_messages() if ch.topic == "/pursuer/pose"]
+    p = poses[-1]["pose"]["position"]
+    np.testing.assert_allclose([p["x"], p["y"], p["z"]], r.game.xi_p[-1, 0], rtol=1e-12)

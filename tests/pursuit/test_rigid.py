@@ -28,6 +28,7 @@ from uavgames.pursuit.attitude import (
     seed_roll_357,
     seed_torque_359,
 )
+from uavgames.pursuit.jet import nash_velocity_jet, nash_velocity_rate
 from uavgames.pursuit.rigid import (
     EVADER,
     N_STATE,
@@ -38,8 +39,6 @@ from uavgames.pursuit.rigid import (
     VEL,
     RigidBody,
     RigidLoop,
-    nash_velocity_jet,
-    nash_velocity_rate,
     rigid_derivative,
     simulate_rigid,
 )

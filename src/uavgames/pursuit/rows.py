@@ -119,9 +119,24 @@ def row_figs18_19() -> Row:
                verdict(ok), equation="(3.17)-(3.19), Figs 18-19", scenario="pe-10-9")
 
 
+def row_rigid() -> Row:
+    """Section 3.5 / Fig. 18 (b-g): rigid-body players track their game velocities and the pursuer captures."""
+    rig, kin = run_builtin("pe-5-4-rigid"), run_builtin("pe-5-4")
+    m = rig.metrics
+    ok = rig.exit_reason is GameExit.CAPTURED
+    return Row("Section 3.5, Fig. 18 (b-g): rigid-body players (thrust along body x, quaternion attitude, torque "
+               "(3.59)) on pe-5-4", "the players track the game-optimal velocities and the pursuer captures",
+               f"{rig.message} (kinematic players: {kin.metrics['capture_time_s']:.3f} s); velocity error at the end "
+               f"{m['final_velocity_error_m_s']:.3f} m/s, largest attitude error {m['max_attitude_error_rad']:.1e} rad",
+               "the desired force reverses when the Nash play brakes a climb faster than g: its upward part is kept "
+               ">= m g / 4 (seed-notes P11), so tracking lags while that floor is active", verdict(ok),
+               equation="(3.1)-(3.8), (3.47)-(3.59)", scenario="pe-5-4-rigid")
+
+
 ROWS: dict[str, Callable[[], Row]] = {
     "pursuit-theorem2": row_theorem2,
     "pursuit-lemma3": row_lemma3,
     "pursuit-fig17": row_fig17,
     "pursuit-figs18-19": row_figs18_19,
+    "pursuit-rigid": row_rigid,
 }

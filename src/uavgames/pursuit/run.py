@@ -13,10 +13,11 @@ from uavgames.pursuit.capture import Lemma3Bound, lemma3_bound
 from uavgames.pursuit.figures import pursuit_figures
 from uavgames.pursuit.kinematic import GameExit, KinematicResult, simulate_kinematic
 from uavgames.pursuit.log import write_pursuit_mcap
+from uavgames.pursuit.rigid import RigidResult, simulate_rigid
 from uavgames.pursuit.schema import BuiltGame
 from uavgames.pursuit.value import ExactValue
 
-__all__ = ["PursuitRun", "run", "write", "flee_policy"]
+__all__ = ["PursuitRun", "run", "write", "flee_policy", "flee_velocity"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -24,22 +25,29 @@ class PursuitRun(RunResult):
     """One game: the kinematic trajectories, the exact value it was played with, the Lemma 3 bound.
 
     Metrics: ``captured`` (bool), ``capture_time_s`` (``None`` when not captured),
-    ``capture_time_bound_s`` (Lemma 3 (3.35) under Nash play; ``None`` when the evader does not
-    play Nash, where the lemma says nothing), ``min_distance_m``, ``initial_distance_m``,
+    ``capture_time_bound_s`` (Lemma 3 (3.35) under kinematic Nash play; ``None`` when the evader
+    does not play Nash or the players are rigid bodies, where the lemma says nothing), ``min_distance_m``, ``initial_distance_m``,
     ``value_at_start`` (``V(delta0)``), ``max_speed_pursuer_m_s`` / ``max_speed_evader_m_s``
-    (largest per-axis speed played: at most ``lambda``).
+    (largest per-axis speed: at most ``lambda`` for kinematic players); rigid bodies add
+    ``max_velocity_error_m_s``, ``final_velocity_error_m_s`` (tracking of the game velocity,
+    (3.5)), ``max_attitude_error_rad`` and ``max_torque_N_m``.
     """
 
-    game: KinematicResult | None = None
+    game: KinematicResult | RigidResult | None = None
     value: ExactValue | None = None
     bound: Lemma3Bound | None = None
 
 
-def flee_policy(xi_p0: np.ndarray, xi_e0: np.ndarray, lam_e: float):
+def flee_velocity(xi_p0: np.ndarray, xi_e0: np.ndarray, lam_e: float) -> np.ndarray:
     """The evader that ignores the game: full per-axis speed ``lambda_e`` straight away from the
     pursuer's start, ``v_e = lambda_e (xi_e0 - xi_p0) / |xi_e0 - xi_p0|_inf`` (constant)."""
     away = np.asarray(xi_e0, float) - np.asarray(xi_p0, float)
-    v = lam_e * away / np.max(np.abs(away))
+    return lam_e * away / np.max(np.abs(away))
+
+
+def flee_policy(xi_p0: np.ndarray, xi_e0: np.ndarray, lam_e: float):
+    """:func:`flee_velocity` as a policy ``delta -> v_e`` for the kinematic simulator."""
+    v = flee_velocity(xi_p0, xi_e0, lam_e)
 
     def policy(delta: np.ndarray) -> np.ndarray:
         return np.broadcast_to(v, np.shape(delta)).copy()
@@ -47,8 +55,13 @@ def flee_policy(xi_p0: np.ndarray, xi_e0: np.ndarray, lam_e: float):
     return policy
 
 
-def _metrics(b: BuiltGame, g: KinematicResult, bound: Lemma3Bound | None, ev: ExactValue) -> dict:
+def _metrics(b: BuiltGame, g: KinematicResult | RigidResult, bound: Lemma3Bound | None, ev: ExactValue) -> dict:
     delta0 = b.xi_p0 - b.xi_e0
+    extra = {} if b.dynamics == "kinematic" else {
+        "max_velocity_error_m_s": float(np.max(g.velocity_error)),
+        "final_velocity_error_m_s": float(np.max(g.velocity_error[-1])),
+        "max_attitude_error_rad": float(np.max(g.attitude_error)),
+        "max_torque_N_m": float(np.max(np.abs(g.torque)))}
     return {
         "captured": bool(g.captured[0]),
         "capture_time_s": float(g.t_capture[0]) if g.captured[0] else None,
@@ -58,6 +71,7 @@ def _metrics(b: BuiltGame, g: KinematicResult, bound: Lemma3Bound | None, ev: Ex
         "value_at_start": float(ev.value(delta0)),
         "max_speed_pursuer_m_s": float(np.max(np.abs(g.v_p))),
         "max_speed_evader_m_s": float(np.max(np.abs(g.v_e))),
+        **extra,
     }
 
 
@@ -65,13 +79,18 @@ def run(scn, progress: Progress | None = None) -> PursuitRun:
     """Play the game with the exact Nash pursuer (3.17) against the chosen evader."""
     b = scn.to_domain()
     ev = ExactValue.of_game(b.game)
-    pol_p, pol_e = ev.policies()
-    if b.evader == "flee":
-        pol_e = flee_policy(b.xi_p0, b.xi_e0, b.game.lam_e)
-    g = simulate_kinematic((b.xi_p0[None], b.xi_e0[None]), pol_p, pol_e, b.dt, b.t_final,
-                           capture_radius=b.capture_radius)
+    if b.dynamics == "rigid_body":
+        v_e = None if b.evader == "nash" else flee_velocity(b.xi_p0, b.xi_e0, b.game.lam_e)
+        g = simulate_rigid(ev, b.xi_p0[None], b.xi_e0[None], dt=b.dt, t_final=b.t_final,
+                           capture_radius=b.capture_radius, evader_velocity=v_e)
+    else:
+        pol_p, pol_e = ev.policies()
+        if b.evader == "flee":
+            pol_e = flee_policy(b.xi_p0, b.xi_e0, b.game.lam_e)
+        g = simulate_kinematic((b.xi_p0[None], b.xi_e0[None]), pol_p, pol_e, b.dt, b.t_final,
+                               capture_radius=b.capture_radius)
     bound = None
-    if b.evader == "nash":
+    if b.evader == "nash" and b.dynamics == "kinematic":  # Lemma 3 is a statement about the kinematic play
         bound = lemma3_bound((b.xi_p0 - b.xi_e0)[None], b.game.lam_p, b.game.lam_e, b.game.q, b.game.r_p,
                              b.game.r_e, b.capture_radius)
     if progress is not None:

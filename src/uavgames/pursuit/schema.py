@@ -41,7 +41,11 @@ class GameConfig(Model):
     R_p: PosVec3 = (0.1, 0.1, 0.1)
     R_e: PosVec3 = (0.125, 0.125, 0.125)
     capture_radius: PosFloat = 0.25  #: r_p + r_e [m]
-    dynamics: Literal["kinematic"] = "kinematic"
+    #: ``kinematic`` (3.9) or ``rigid_body``: each player a rigid body (3.1)-(3.2) with thrust along
+    #: body x tracking its game velocity with (3.5)-(3.8), attitude by the quaternion route and the
+    #: torque (3.59) with attitude feedback, the desired force's upward part kept >= m g / 4
+    #: (``pursuit.rigid.simulate_rigid`` defaults; seed-notes P8-P13)
+    dynamics: Literal["kinematic", "rigid_body"] = "kinematic"
     policy: Literal["exact"] = "exact"
     evader: Literal["nash", "flee"] = "nash"
 
@@ -68,6 +72,7 @@ class BuiltGame:
     xi_e0: np.ndarray
     capture_radius: float
     evader: str
+    dynamics: str
     dt: float
     t_final: float
 
@@ -92,4 +97,4 @@ class PursuitScenario(ScenarioHeader):
         g = self.game
         game = PursuitGame.from_weights(g.lambda_p, g.lambda_e, g.Q, g.R_p, g.R_e)
         return BuiltGame(game, np.array(self.players.pursuer.position, float), np.array(self.players.evader.position,
-                         float), g.capture_radius, g.evader, self.sim.dt, self.sim.t_final)
+                         float), g.capture_radius, g.evader, g.dynamics, self.sim.dt, self.sim.t_final)
