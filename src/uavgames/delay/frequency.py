@@ -33,7 +33,7 @@ from uavgames.delay._common import (
     _pair,
 )
 from uavgames.delay.stability import _tol
-from uavgames.errors import ShapeError
+from uavgames.errors import ParameterError, ShapeError
 from uavgames.linalg.checks import as_square, spectral_abscissa
 
 __all__ = ["sup_rho", "SupRhoResult", "beta_max_delay_independent", "BetaMaxResult"]
@@ -237,7 +237,7 @@ def _omega_range(sweeps: list, w_lo: float | None, w_hi: float | None) -> tuple[
     hi = max([s.omega_hi() for s in sweeps] + [1e-12]) if w_hi is None else float(w_hi)
     lo = 1e-6 * hi if w_lo is None else float(w_lo)
     if not (0 < lo < hi) or not math.isfinite(hi):
-        raise ValueError(f"need 0 < omega_min < omega_max, got {lo}, {hi}")
+        raise ParameterError(f"need 0 < omega_min < omega_max, got {lo}, {hi}")
     return lo, hi
 
 
@@ -284,7 +284,7 @@ def sup_rho(
     beta = _as_real_scalar("beta", beta)
     base = A0 if A1 is None else _pair(A0, A1)[1]
     if n_grid < 8:
-        raise ValueError("n_grid must be at least 8")
+        raise ParameterError("n_grid must be at least 8")
     A1b = beta * base
     blocks = _blocks(A0, A1b)
     if A1 is None:

@@ -46,7 +46,7 @@ from uavgames.delay._common import (
     _sorted_desc,
     validate_tau,
 )
-from uavgames.errors import ConvergenceError
+from uavgames.errors import ConvergenceError, ParameterError
 
 __all__ = [
     "characteristic_matrix",
@@ -487,7 +487,7 @@ def characteristic_roots(
     A0m, A1m = _pair(A0, A1)
     tau = validate_tau(tau)
     if not isinstance(count, (int, np.integer)) or isinstance(count, bool) or count < 1:
-        raise ValueError(f"count must be a positive integer, got {count!r}")
+        raise ParameterError(f"count must be a positive integer, got {count!r}")
     count = int(count)
     if tau == 0.0:
         A = A0m if distributed else A0m + A1m

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from uavgames.delay._common import validate_tau
-from uavgames.errors import DelayError, NotFiniteError, ShapeError
+from uavgames.errors import DelayError, NotFiniteError, ParameterError, ShapeError
 from uavgames.linalg.checks import as_matrix
 
 __all__ = ["simulate_dde", "DDEResult", "MAX_STEPS"]
@@ -70,7 +70,7 @@ def simulate_dde(A0, A1, tau: float, x0, t_final: float, dt: float = 0.01, distr
     tau = validate_tau(tau)
     for name, v in (("t_final", t_final), ("dt", dt)):
         if not (np.isfinite(v) and v > 0):
-            raise ValueError(f"{name} must be a positive finite time, got {v!r}")
+            raise ParameterError(f"{name} must be a positive finite time, got {v!r}")
     if tau > 0:
         dt = min(dt, tau / 2)
     if t_final / dt > MAX_STEPS:
