@@ -111,3 +111,26 @@ def test_rigid_body_players_track_and_capture(tmp_path):
         poses = [json.loads(msg.data) for _s, ch, msg in make_reader(f).iter_messages() if ch.topic == "/pursuer/pose"]
     p = poses[-1]["pose"]["position"]
     np.testing.assert_allclose([p["x"], p["y"], p["z"]], r.game.xi_p[-1, 0], rtol=1e-12)
+
+
+def test_irl_run_learns_the_critic_and_captures(tmp_path):
+    code, out = _run_json(["run", "pe-5-4-irl", "--out", str(tmp_path)])
+    assert code == 0 and out["exit_reason"] == "captured", out
+    m = out["metrics"]
+    assert m["captured"] is True and m["critic_grad_rel_error"] <= 0.02 and m["irl_games"] >= 2
+    assert m["min_distance_m"] <= 0.25 + 1e-12 and m["capture_time_bound_s"] is None
+    assert (tmp_path / "pe-5-4-irl-critic_weights.png").is_file()
+
+
+@pytest.mark.parametrize("overrides, match", [
+    (["game.policy=irl", "game.dynamics=rigid_body"], "needs game.dynamics: kinematic"),
+    (["game.policy=irl", "game.evader=flee"], "needs game.dynamics: kinematic and game.evader: nash"),
+    (["game.irl.alpha=10"], "game.irl has no effect with game.policy: exact"),
+    (["game.policy=irl", "game.irl.T=-1"], "game.irl.T"),
+])
+def test_bad_irl_settings(overrides, match):
+    args = ["run", "pe-5-4"]
+    for o in overrides:
+        args += ["--set", o]
+    code, out = _run_json(args)
+    assert code == 2 and out["error"] == "ScenarioError" and match in out["message"], out

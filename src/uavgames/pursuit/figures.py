@@ -66,4 +66,23 @@ def pursuit_figures(result, out_dir: Path) -> list[Path]:
     axes[-1].set_xlabel("time [s]")
     fig.suptitle(f"{title}: velocities (dotted: the bounds +-lambda)")
     paths.append(_save(fig, inside(out_dir, f"{stem}-velocities.png")))
+    if result.irl is not None:
+        paths.append(_weights_figure(result.irl, title, inside(out_dir, f"{stem}-critic_weights.png")))
     return paths
+
+
+def _weights_figure(irl, title: str, path: Path) -> Path:
+    """Fig. 18 (h): the critic's weights over every game played while learning."""
+    fig = Figure(figsize=(8, 4.5), layout="constrained")
+    ax = fig.add_subplot()
+    games = np.arange(irl.episode_weights.shape[0])
+    fns = irl.basis.functions  # one weight per function when the axes are tied, else per axis group
+    labels = fns if irl.W.size == len(fns) else [f"W{i + 1}" for i in range(irl.W.size)]
+    for i, name in enumerate(labels):
+        ax.plot(games, irl.episode_weights[:, i], lw=1.3, label=name)
+    ax.set_xlabel("game played while learning")
+    ax.set_ylabel("critic weight (3.45)")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize="small", ncol=3)
+    fig.suptitle(f"{title}: critic weights at the end of each game")
+    return _save(fig, path)

@@ -133,10 +133,25 @@ def row_rigid() -> Row:
                equation="(3.1)-(3.8), (3.47)-(3.59)", scenario="pe-5-4-rigid")
 
 
+def row_irl() -> Row:
+    """Algorithm 1 (3.36)-(3.45): the critic learned online against the exact gradient."""
+    r = run_builtin("pe-5-4-irl")
+    m = r.metrics
+    ok = m["captured"] and m["critic_grad_rel_error"] <= 0.02
+    return Row("Algorithm 1 (on-policy IRL, (3.36)-(3.45)), pe-5-4: critic learned while the game is played",
+               "the critic converges to the HJI solution and the pursuer captures while learning",
+               f"{m['irl_games']} games (converged: {m['irl_converged']}); first game {r.message}; final critic's "
+               f"gradient within {100 * m['critic_grad_rel_error']:.2f} % of the exact one on every state visited",
+               "exact gradient from the per-axis HJI (pursuit.value); one game alone is not enough "
+               "(persistence of excitation fails, seed-notes P16)", verdict(ok), equation="(3.36)-(3.45)",
+               scenario="pe-5-4-irl")
+
+
 ROWS: dict[str, Callable[[], Row]] = {
     "pursuit-theorem2": row_theorem2,
     "pursuit-lemma3": row_lemma3,
     "pursuit-fig17": row_fig17,
     "pursuit-figs18-19": row_figs18_19,
     "pursuit-rigid": row_rigid,
+    "pursuit-irl": row_irl,
 }

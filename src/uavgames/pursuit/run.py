@@ -11,6 +11,7 @@ from uavgames.core.registry import Progress
 from uavgames.core.result import RunResult, write_summary
 from uavgames.pursuit.capture import Lemma3Bound, lemma3_bound
 from uavgames.pursuit.figures import pursuit_figures
+from uavgames.pursuit.irl import IrlResult, critic_grad_rel_error, learn_online
 from uavgames.pursuit.kinematic import GameExit, KinematicResult, simulate_kinematic
 from uavgames.pursuit.log import write_pursuit_mcap
 from uavgames.pursuit.rigid import RigidResult, simulate_rigid
@@ -30,12 +31,17 @@ class PursuitRun(RunResult):
     ``value_at_start`` (``V(delta0)``), ``max_speed_pursuer_m_s`` / ``max_speed_evader_m_s``
     (largest per-axis speed: at most ``lambda`` for kinematic players); rigid bodies add
     ``max_velocity_error_m_s``, ``final_velocity_error_m_s`` (tracking of the game velocity,
-    (3.5)), ``max_attitude_error_rad`` and ``max_torque_N_m``.
+    (3.5)), ``max_attitude_error_rad`` and ``max_torque_N_m``; ``game.policy: irl`` adds
+    ``critic_grad_rel_error`` (final critic against the exact gradient, max over every state the
+    games visited outside the capture radius), ``irl_games`` and ``irl_converged``; the trajectory,
+    log and figures are then those of the first game, the scenario's own, played while learning.
     """
 
     game: KinematicResult | RigidResult | None = None
     value: ExactValue | None = None
     bound: Lemma3Bound | None = None
+    #: ``game.policy: irl``: the whole learning run (every game played, weight history)
+    irl: IrlResult | None = None
 
 
 def flee_velocity(xi_p0: np.ndarray, xi_e0: np.ndarray, lam_e: float) -> np.ndarray:
@@ -75,11 +81,37 @@ def _metrics(b: BuiltGame, g: KinematicResult | RigidResult, bound: Lemma3Bound 
     }
 
 
+def _first_game(r: IrlResult, radius: float) -> KinematicResult:
+    """The scenario's own game (episode 0) of a learning run, as a one-game :class:`KinematicResult`."""
+    k = r.episode == 0
+    caught = bool(r.captured[0])
+    d = np.linalg.norm(r.delta[k], axis=-1)
+    one = {name: getattr(r, name)[k][:, None] for name in ("xi_p", "xi_e", "v_p", "v_e")}
+    return KinematicResult(t=r.t[k], **one, exit_reason=(GameExit.CAPTURED if caught else GameExit.TIME_LIMIT,),
+                           captured=np.array([caught]), t_capture=np.array([r.t_capture[0]]),
+                           t_end=np.array([r.t_end[0]]), xi_p_end=one["xi_p"][-1], xi_e_end=one["xi_e"][-1],
+                           min_distance=np.array([min(d.min(), radius) if caught else d.min()]),  # event on the sphere
+                           capture_radius=radius, dt=r.dt)
+
+
+def _learn(b: BuiltGame, ev: ExactValue) -> tuple[KinematicResult, IrlResult, dict]:
+    c = b.irl
+    r = learn_online(b.game, b.xi_p0, b.xi_e0, T=c.T, dt=b.dt, t_final=b.t_final, capture_radius=b.capture_radius,
+                     alpha=c.alpha, episodes=c.episodes, rng=np.random.default_rng(c.seed))
+    extra = {"critic_grad_rel_error": float(critic_grad_rel_error(r, ev, b.capture_radius)),
+             "irl_games": int(r.n_episodes), "irl_converged": bool(r.converged)}
+    return _first_game(r, b.capture_radius), r, extra
+
+
 def run(scn, progress: Progress | None = None) -> PursuitRun:
-    """Play the game with the exact Nash pursuer (3.17) against the chosen evader."""
+    """Play the game: the exact Nash pursuer (3.17) against the chosen evader, or both players on a
+    critic learned online (``game.policy: irl``)."""
     b = scn.to_domain()
     ev = ExactValue.of_game(b.game)
-    if b.dynamics == "rigid_body":
+    learned, extra = None, {}
+    if b.policy == "irl":
+        g, learned, extra = _learn(b, ev)
+    elif b.dynamics == "rigid_body":
         v_e = None if b.evader == "nash" else flee_velocity(b.xi_p0, b.xi_e0, b.game.lam_e)
         g = simulate_rigid(ev, b.xi_p0[None], b.xi_e0[None], dt=b.dt, t_final=b.t_final,
                            capture_radius=b.capture_radius, evader_velocity=v_e)
@@ -90,7 +122,7 @@ def run(scn, progress: Progress | None = None) -> PursuitRun:
         g = simulate_kinematic((b.xi_p0[None], b.xi_e0[None]), pol_p, pol_e, b.dt, b.t_final,
                                capture_radius=b.capture_radius)
     bound = None
-    if b.evader == "nash" and b.dynamics == "kinematic":  # Lemma 3 is a statement about the kinematic play
+    if b.evader == "nash" and b.dynamics == "kinematic" and b.policy == "exact":  # Lemma 3: kinematic Nash play
         bound = lemma3_bound((b.xi_p0 - b.xi_e0)[None], b.game.lam_p, b.game.lam_e, b.game.q, b.game.r_p,
                              b.game.r_e, b.capture_radius)
     if progress is not None:
@@ -98,7 +130,8 @@ def run(scn, progress: Progress | None = None) -> PursuitRun:
     reason = g.exit_reason[0]
     message = (f"captured at t = {g.t_capture[0]:.6g} s" if reason is GameExit.CAPTURED
                else f"{reason.value} at t = {g.t_end[0]:.6g} s, closest approach {g.min_distance[0]:.4g} m")
-    return PursuitRun(scn, reason, message, _metrics(b, g, bound, ev), game=g, value=ev, bound=bound)
+    return PursuitRun(scn, reason, message, {**_metrics(b, g, bound, ev), **extra}, game=g, value=ev, bound=bound,
+                      irl=learned)
 
 
 def write(result: PursuitRun, out_dir: Path) -> list[Path]:

@@ -8,11 +8,11 @@ from typing import Literal
 import numpy as np
 from pydantic import model_validator
 
-from uavgames.core.schema import Model, PosFloat, PosVec3, ScenarioHeader, Vec3
+from uavgames.core.schema import Model, NonNegInt, PosFloat, PosInt, PosVec3, ScenarioHeader, Vec3, no_effect
 from uavgames.pursuit.capture import check_theorem2
 from uavgames.pursuit.game import PursuitGame
 
-__all__ = ["PlayerConfig", "PlayersConfig", "GameConfig", "PursuitSimSettings", "PursuitScenario", "BuiltGame",
+__all__ = ["IrlConfig", "PlayerConfig", "PlayersConfig", "GameConfig", "PursuitSimSettings", "PursuitScenario", "BuiltGame",
            "EVADER_POLICIES"]
 
 #: what the evader plays: ``nash`` (3.18), or ``flee`` -- it ignores the game and runs at its full
@@ -32,6 +32,16 @@ class PlayersConfig(Model):
     evader: PlayerConfig = PlayerConfig(position=(2.0, 1.5, 1.0))
 
 
+class IrlConfig(Model):
+    """Chapter 3's Algorithm 1 (``game.policy: irl``): reinforcement interval ``T`` (3.43), learning
+    rate of (3.45), most games played while learning, and the seed of the restarts."""
+
+    T: PosFloat = 0.01
+    alpha: PosFloat = 1e5
+    episodes: PosInt = 200
+    seed: NonNegInt = 0
+
+
 class GameConfig(Model):
     """Bounds and weights of (3.11)-(3.13) (per axis) and how the players are simulated."""
 
@@ -46,8 +56,20 @@ class GameConfig(Model):
     #: torque (3.59) with attitude feedback, the desired force's upward part kept >= m g / 4
     #: (``pursuit.rigid.simulate_rigid`` defaults; seed-notes P8-P13)
     dynamics: Literal["kinematic", "rigid_body"] = "kinematic"
-    policy: Literal["exact"] = "exact"
+    #: ``exact``: both players play the exact Nash policies; ``irl``: both play the tanh policies
+    #: (3.39) of a critic learned online (:func:`uavgames.pursuit.irl.learn_online`)
+    policy: Literal["exact", "irl"] = "exact"
     evader: Literal["nash", "flee"] = "nash"
+    irl: IrlConfig = IrlConfig()
+
+    @model_validator(mode="after")
+    def _irl(self) -> "GameConfig":
+        if self.policy == "exact":
+            no_effect(self, ("irl",), "game.", "with game.policy: exact (game.policy: irl uses it)")
+        elif self.dynamics != "kinematic" or self.evader != "nash":
+            raise ValueError("game.policy: irl learns the critic with both players on it: it needs "
+                             "game.dynamics: kinematic and game.evader: nash")
+        return self
 
 
 class PursuitSimSettings(Model):
@@ -73,6 +95,8 @@ class BuiltGame:
     capture_radius: float
     evader: str
     dynamics: str
+    policy: str
+    irl: IrlConfig
     dt: float
     t_final: float
 
@@ -97,4 +121,5 @@ class PursuitScenario(ScenarioHeader):
         g = self.game
         game = PursuitGame.from_weights(g.lambda_p, g.lambda_e, g.Q, g.R_p, g.R_e)
         return BuiltGame(game, np.array(self.players.pursuer.position, float), np.array(self.players.evader.position,
-                         float), g.capture_radius, g.evader, g.dynamics, self.sim.dt, self.sim.t_final)
+                         float), g.capture_radius, g.evader, g.dynamics, g.policy, g.irl, self.sim.dt,
+                         self.sim.t_final)
