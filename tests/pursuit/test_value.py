@@ -173,3 +173,19 @@ def test_bad_inputs_are_named_errors():
     with pytest.raises(ParameterError):
         exact_value(np.ones(3), 5.0, 4.0, np.array([[3.0, 1.0, 0], [1.0, 3.0, 0], [0, 0, 3.0]]), 0.1 * np.ones(3),
                     0.125 * np.ones(3))
+
+
+def test_root_converges_where_newton_flips_between_neighbouring_floats():
+    """r_e < r_p: at q delta^2 ~ 1e-2 the rounding noise of G = term_p - term_e made the safeguarded
+    Newton flip between two floats (ConvergenceError); the gradient there solves the HJI."""
+    from uavgames.pursuit.game import hji_residual
+    from uavgames.pursuit.value import ExactValue
+
+    args = (5.0, 4.0, [2.0] * 3, [0.1] * 3, [0.09] * 3)
+    ev = ExactValue.of(*args)
+    rng = np.random.default_rng(0)
+    d = np.vstack([[0.0, -0.08157998742322015, 0.0],
+                   rng.normal(size=(5000, 3)) * np.exp(rng.uniform(-8, 3, size=(5000, 1)))])
+    g = ev.gradient(d)
+    assert np.all(np.isfinite(g))
+    assert np.max(np.abs(hji_residual(d, g, *args, relative=True))) <= 1e-10

@@ -326,7 +326,10 @@ def _newton_root(c: NDArray, lam_p: float, lam_e: float, rp: NDArray, re: NDArra
             new = p - f / slope
         bad = ~np.isfinite(new) | (new < lo) | (new > hi)
         new = np.where(bad, 0.5 * (lo + hi), new)
-        done |= (np.abs(f) <= tol * (c + term_p)) | (np.abs(new - p) <= tol * new) | (hi - lo <= tol * hi)
+        # 16 eps, not 4: G = term_p - term_e cancels, so f carries rounding noise of a few eps of the
+        # terms, and Newton can flip between two neighbouring floats on either side (seen: r_e < r_p,
+        # q delta^2 ~ 1e-2); p is then as exact as G can be evaluated
+        done |= (np.abs(f) <= 4.0 * tol * (c + term_p)) | (np.abs(new - p) <= tol * new) | (hi - lo <= tol * hi)
         if done.all():
             return p
         p = np.where(done, p, new)
