@@ -18,16 +18,8 @@ from uavgames.core.registry import load_scenario
 from uavgames.errors import GameError, NotFiniteError, ParameterError, RateError, ShapeError
 from uavgames.pursuit import ExactValue, PursuitGame, hji_residual, simulate_kinematic
 from uavgames.pursuit.game import evader_policy, input_cost, input_cost_at_policy, pursuer_policy
-from uavgames.pursuit.irl import (
-    BASIS_FUNCTIONS,
-    DEFAULT_FUNCTIONS,
-    CriticBasis,
-    _Learner,
-    critic_grad_rel_error,
-    critic_gradient,
-    critic_value,
-    learn_online,
-)
+from uavgames.pursuit.critic import BASIS_FUNCTIONS, DEFAULT_FUNCTIONS, CriticBasis, critic_gradient, critic_value
+from uavgames.pursuit.irl import _Learner, critic_grad_rel_error, learn_online
 
 T = 0.01  # the seed's reinforcement interval (section 3.6)
 ALPHA = 1e5
