@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import argparse
 import os
-import time
 
 import numpy as np
 
@@ -25,6 +24,7 @@ from uavgames.control.backstepping import BacksteppingGains
 from uavgames.delay import delay_margin, rightmost_roots, sup_rho
 from uavgames.formation.matrices import formation_matrix, physical_delay_matrices
 from uavgames.graphs import Digraph
+from _timing import timed
 
 
 def random_graph(n: int, rng: np.random.Generator) -> Digraph:
@@ -41,11 +41,6 @@ def random_graph(n: int, rng: np.random.Generator) -> Digraph:
         A[i, j] = 1.0
     return Digraph(A, g).require_spanning_tree()
 
-
-def timed(fn):
-    t0 = time.perf_counter()
-    out = fn()
-    return time.perf_counter() - t0, out
 
 
 def main() -> None:

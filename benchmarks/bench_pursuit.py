@@ -13,7 +13,6 @@ process: read the ratios (absolute numbers drift on shared machines).
 from __future__ import annotations
 
 import argparse
-import time
 
 import numpy as np
 
@@ -21,6 +20,7 @@ from uavgames.core.registry import load_scenario
 from uavgames.pursuit.kinematic import simulate_kinematic
 from uavgames.pursuit.rigid import simulate_rigid
 from uavgames.pursuit.value import ExactValue
+from _timing import timed
 
 
 def starts(n: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
@@ -29,11 +29,6 @@ def starts(n: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
     xe = xp + d / np.linalg.norm(d, axis=1, keepdims=True) * rng.uniform(4.0, 8.0, size=(n, 1))
     return xp, xe
 
-
-def timed(fn) -> tuple[float, object]:
-    t0 = time.perf_counter()
-    out = fn()
-    return time.perf_counter() - t0, out
 
 
 def main() -> None:

@@ -11,7 +11,6 @@ read (absolute numbers drift on shared machines).
 from __future__ import annotations
 
 import argparse
-import time
 
 import numpy as np
 
@@ -21,6 +20,7 @@ from uavgames.control.trajectory import SeedPath
 from uavgames.models.layout import POS
 from uavgames.models.quadrotor import QuadrotorParams
 from uavgames.sim.quadsim import OffsetReference, SimConfig, simulate, simulate_per_agent
+from _timing import timed
 
 
 def setup(n: int, rng: np.random.Generator):
@@ -30,11 +30,6 @@ def setup(n: int, rng: np.random.Generator):
     ref = OffsetReference(SeedPath(shape="circle", ramp_start=0.0, track_start=5.0), offsets)
     return x0, ref
 
-
-def timed(fn) -> tuple[float, object]:
-    t0 = time.perf_counter()
-    out = fn()
-    return time.perf_counter() - t0, out
 
 
 def main() -> None:
