@@ -4,7 +4,8 @@
 ``uavgames run SCENARIO [--out DIR] [--set key=value ...] [--json]`` (any kind),
 ``uavgames scenarios``, ``uavgames reproduce [--only NAME] [--out DIR] [--json]``, and
 ``uavgames <kind> ...`` for each kind's own verbs (``uavgames formation analyze``,
-``uavgames hinf design``); ``uavgames analyze`` is an alias of ``uavgames formation analyze``.
+``uavgames hinf design``); ``uavgames analyze SCENARIO`` runs the analysis of the scenario's kind
+(``formation``: delay-stability certificates; ``containment``: graph facts, gains, global certificate).
 
 With ``--json`` exactly one strict-JSON object is printed on stdout (also on error:
 ``{"error": ..., "message": ...}`` with exit code 2) and no progress bar.
@@ -21,11 +22,11 @@ from rich.console import Console
 from rich.markup import escape
 from rich.table import Table
 
-from uavgames.core.cli import emit_json, error_boundary, progress_bar
-from uavgames.core.registry import all_kinds, builtin_names, load_scenario
+from uavgames.core.cli import emit_json, error_boundary, print_mapping, progress_bar
+from uavgames.core.registry import KINDS, all_kinds, builtin_names, get_kind, load_scenario
 from uavgames.core.runner import run_to_folder
 from uavgames.core.verdict import HOLDS
-from uavgames.formation.cli import analyze as formation_analyze
+from uavgames.errors import ScenarioError
 from uavgames.reproduce import run_rows, write_report_dir
 
 app = typer.Typer(add_completion=False, no_args_is_help=True,
@@ -35,8 +36,29 @@ for _kind in all_kinds():
     if _kind.app is not None:
         app.add_typer(_kind.app, name=_kind.name, help=_kind.help)
 
-app.command("analyze", help="Alias of `uavgames formation analyze`: delay-stability certificates of a "
-            "formation (Theorems 2-4, exact roots, delay margin).")(formation_analyze)
+
+@app.command()
+def analyze(
+    scenario: str = typer.Argument(..., help="Scenario file or built-in name (kind formation or containment)."),
+    model: Optional[str] = typer.Option(None, "--model", help="Formations only: seed (2.48)/(2.52) or physical "
+                                        "(per-link); default: seed if the scenario enables seed_form, else physical."),
+    set_: list[str] = typer.Option([], "--set", help="Override a field: dotted.key=value."),
+    as_json: bool = typer.Option(False, "--json", help="Print one JSON object (unbounded values are null)."),
+) -> None:
+    """The analysis of the scenario's kind: delay-stability certificates of a formation (Theorems 2-4, exact
+    roots, delay margin) or the containment game's graph facts, gains and global certificate."""
+    with error_boundary(as_json):
+        scn = load_scenario(scenario, set_)
+        kind = get_kind(scn.kind)
+        if kind.analyze is None:
+            having = ", ".join(k for k in KINDS if get_kind(k).analyze is not None)
+            raise ScenarioError(f"scenario '{scn.name}' is of kind '{scn.kind}', which has no analysis; "
+                                f"`analyze` takes scenarios of kind {having}")
+        out = kind.analyze(scn, **({"model": model} if model is not None else {}))
+    if as_json:
+        emit_json(out)
+    else:
+        print_mapping(f"{out['scenario']}: {scn.kind} analysis", out, skip=("scenario",))
 
 
 def _fmt(v) -> str:

@@ -124,3 +124,8 @@ class GameError(UavgamesError, ValueError):
 
 class MissingExtraError(UavgamesError, ImportError):
     """An optional dependency of uavgames is not installed; the message names the extra to install."""
+
+
+class DesignConditionError(UavgamesError, ValueError):
+    """A design matrix violates a condition the theorem it relies on needs (e.g. Theorem 10's
+    positive semidefinite ``Qtilde_i``)."""

@@ -33,7 +33,7 @@ from uavgames.core.sources import clip, one_line
 from uavgames.errors import UavgamesError
 
 __all__ = ["error_boundary", "progress_bar", "emit_json", "err_console", "EXIT_ERROR", "EXIT_INTERRUPTED",
-           "TICK_SECONDS"]
+           "TICK_SECONDS", "print_mapping"]
 
 EXIT_ERROR = 2
 EXIT_INTERRUPTED = 130
@@ -118,3 +118,25 @@ def progress_bar(label: str, *, as_json: bool = False, quiet: bool = False) -> I
             prog.update(task, completed=frac, **({"description": what} if what else {}))
 
         yield update
+
+
+def print_mapping(title: str, out: dict, skip: tuple[str, ...] = ("scenario",), width: int = 160) -> None:
+    """A two-column table of ``out`` (what ``analyze`` prints without ``--json``); a value longer than
+    ``width`` characters as JSON is replaced by a pointer to ``--json``."""
+    import json
+
+    from rich.console import Console
+    from rich.table import Table
+
+    from uavgames.core.jsonio import to_jsonable
+
+    table = Table(title=title)
+    table.add_column("quantity")
+    table.add_column("value")
+    for k, v in out.items():
+        if k in skip:
+            continue
+        text = json.dumps(to_jsonable(v)) if isinstance(v, (dict, list, tuple)) else str(v)
+        table.add_row(k, text if len(text) <= width else f"({len(text)} characters: use --json)")
+    Console().print(table)
+

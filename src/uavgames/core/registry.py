@@ -33,6 +33,7 @@ KINDS: dict[str, str] = {
     "formation": "uavgames.formation.kind",
     "hinf": "uavgames.hinf.kind",
     "pursuit": "uavgames.pursuit.kind",
+    "containment": "uavgames.containment.kind",
 }
 
 #: kind of a scenario file without a ``kind`` key
@@ -66,6 +67,10 @@ class ScenarioKind:
         The kind's ``uavgames reproduce`` rows, by experiment name (in the order they print).
     app : typer.Typer or None
         The kind's sub-app (``uavgames <kind> ...``) for verbs beyond ``run``.
+    analyze : callable ``(scenario, **options) -> dict`` or None
+        What ``uavgames analyze SCENARIO`` prints for this kind (options: the command's kind-specific
+        flags that were given, e.g. ``model`` for formations; a kind raises ``ScenarioError`` on one it
+        does not take).  None: the kind has no analysis.
     help : str
         One line for ``uavgames --help``.
     """
@@ -77,6 +82,7 @@ class ScenarioKind:
     rows: Mapping[str, Callable[[], Row]]
     app: Any = None
     help: str = ""
+    analyze: Callable[..., dict] | None = None
 
 
 def get_kind(name: str) -> ScenarioKind:

@@ -5,19 +5,15 @@
 
 from __future__ import annotations
 
-import json
 from typing import Optional
 
 import typer
-from rich.console import Console
-from rich.table import Table
 
-from uavgames.core.cli import emit_json, error_boundary
-from uavgames.core.jsonio import to_jsonable
+from uavgames.core.cli import emit_json, error_boundary, print_mapping
 from uavgames.core.registry import load_scenario
 from uavgames.formation.analysis import analyze_formation
 
-__all__ = ["app", "analyze"]
+__all__ = ["app", "analyze", "print_analysis"]
 
 app = typer.Typer(add_completion=False, no_args_is_help=True,
                   help="Formation flight over digraphs with delays (seed chapter 2).")
@@ -36,11 +32,9 @@ def analyze(
         out = analyze_formation(load_scenario(scenario, set_), model)
     if as_json:
         emit_json(out)
-        return
-    table = Table(title=f"{out['scenario']}: {out['model']}")
-    table.add_column("quantity")
-    table.add_column("value")
-    for k, v in out.items():
-        if k not in ("scenario", "model"):
-            table.add_row(k, json.dumps(to_jsonable(v)) if isinstance(v, (dict, list)) else str(v))
-    Console().print(table)
+    else:
+        print_analysis(out)
+
+
+def print_analysis(out: dict) -> None:
+    print_mapping(f"{out['scenario']}: {out['model']}", out, skip=("scenario", "model"), width=10**9)

@@ -1,10 +1,11 @@
 """Registry entry of kind ``formation``."""
 
 from uavgames.core.registry import ScenarioKind
+from uavgames.formation.analysis import analyze_formation
 from uavgames.formation.cli import app
 from uavgames.formation.rows import ROWS
 from uavgames.formation.run import run, write
 from uavgames.formation.schema import FormationScenario
 
-KIND = ScenarioKind(name="formation", schema=FormationScenario, run=run, write=write, rows=ROWS, app=app,
+KIND = ScenarioKind(name="formation", schema=FormationScenario, run=run, write=write, rows=ROWS, app=app, analyze=analyze_formation,
                     help="Formation flight over digraphs with delays and packet loss (seed chapter 2).")

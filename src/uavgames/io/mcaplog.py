@@ -50,7 +50,8 @@ from uavgames.models.layout import EULER, N_STATE, POS, VEL
 from uavgames.models.rotations import euler_to_quat
 from uavgames.sim.result import SimResult
 
-__all__ = ["write_mcap", "McapStream", "iter_recovered", "read_mcap_summary", "agent_topic_prefixes", "log_path"]
+__all__ = ["write_mcap", "McapStream", "iter_recovered", "read_mcap_summary", "agent_topic_prefixes", "log_path",
+           "pose_message", "summary_metrics"]
 
 try:  # what a chunk cut short raises when it is decompressed
     from zstandard import ZstdError as _ZstdError
@@ -174,7 +175,8 @@ SUMMARY_SCHEMA: dict = {
         "scenario": {"type": "string"},
         "exit_reason": {"type": "string"},
         "message": {"type": "string"},
-        "metrics": {"type": "object", "additionalProperties": {"anyOf": [_NUM, {"type": "array", "items": _NUM}]}},
+        "metrics": {"type": "object", "additionalProperties": {"anyOf": [
+            _NUM, {"type": "array", "items": {"anyOf": [_NUM, {"type": "array", "items": _NUM}]}}]}},
     },
 }
 
@@ -243,6 +245,28 @@ def _metrics(metrics: dict) -> dict[str, float | None | list]:
     for k, v in metrics.items():
         out[str(k)] = [one(k, x) for x in v] if isinstance(v, (list, tuple, np.ndarray)) else one(k, v)
     return out
+
+
+def pose_message(ns: int, p, q_wxyz=(1.0, 0.0, 0.0, 0.0)) -> dict:
+    """A ``foxglove.PoseInFrame`` message in the world frame at ``ns`` nanoseconds (``sec`` / ``nsec`` split)."""
+    return {"timestamp": {"sec": ns // 1_000_000_000, "nsec": ns % 1_000_000_000}, "frame_id": "world",
+            "pose": {"position": {"x": float(p[0]), "y": float(p[1]), "z": float(p[2])},
+                     "orientation": {"x": float(q_wxyz[1]), "y": float(q_wxyz[2]), "z": float(q_wxyz[3]),
+                                     "w": float(q_wxyz[0])}}}
+
+
+def summary_metrics(metrics) -> dict:
+    """Metrics for the ``/run/summary`` message of a kind's own log: numbers and lists of numbers (a bool
+    is 1.0 / 0.0, a missing or non-finite value ``null``; nested lists, e.g. N x 3 positions, allowed)."""
+    def one(v):
+        if v is None:
+            return None
+        if isinstance(v, (list, tuple, np.ndarray)):
+            return [one(x) for x in v]
+        f = float(v)
+        return f if math.isfinite(f) else None
+
+    return {str(k): one(v) for k, v in dict(metrics).items()}
 
 
 def _compression() -> CompressionType:

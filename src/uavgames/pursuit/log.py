@@ -9,9 +9,8 @@ from pathlib import Path
 import numpy as np
 from mcap.writer import Writer
 
-from uavgames.core.jsonio import to_jsonable
 from uavgames.core.outputs import atomic_path
-from uavgames.io.mcaplog import POSE_IN_FRAME_SCHEMA, SUMMARY_SCHEMA, log_path
+from uavgames.io.mcaplog import POSE_IN_FRAME_SCHEMA, SUMMARY_SCHEMA, log_path, pose_message, summary_metrics
 
 __all__ = ["write_pursuit_mcap", "GAME_STATE_SCHEMA", "PLAYERS"]
 
@@ -25,17 +24,6 @@ GAME_STATE_SCHEMA: dict = {
     "properties": {"timestamp_s": {"type": "number"}, "delta_m": _VEC, "distance_m": {"type": "number"},
                    "v_pursuer_m_s": _VEC, "v_evader_m_s": _VEC},
 }
-
-
-def _pose(ns: int, p: np.ndarray) -> dict:
-    return {"timestamp": {"sec": ns // 1_000_000_000, "nsec": ns % 1_000_000_000}, "frame_id": "world",
-            "pose": {"position": {"x": float(p[0]), "y": float(p[1]), "z": float(p[2])},
-                     "orientation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0}}}
-
-
-def _summary_metrics(metrics) -> dict:
-    """Numbers only (the summary schema): a bool is 1.0 / 0.0, a missing value ``null``."""
-    return {k: (float(v) if isinstance(v, bool) else v) for k, v in to_jsonable(dict(metrics)).items()}
 
 
 def write_pursuit_mcap(result, out_dir: Path) -> Path:
@@ -55,14 +43,14 @@ def write_pursuit_mcap(result, out_dir: Path) -> Path:
         delta = g.delta[:, 0]
         for i, t_ns in enumerate(ns.tolist()):
             for c, xi in zip(chans, (g.xi_p[i, 0], g.xi_e[i, 0])):
-                w.add_message(c, log_time=t_ns, publish_time=t_ns, sequence=i, data=json.dumps(_pose(t_ns, xi)).encode())
+                w.add_message(c, log_time=t_ns, publish_time=t_ns, sequence=i, data=json.dumps(pose_message(t_ns, xi)).encode())
             msg = {"timestamp_s": float(g.t[i]), "delta_m": delta[i].tolist(),
                    "distance_m": float(np.linalg.norm(delta[i])), "v_pursuer_m_s": g.v_p[i, 0].tolist(),
                    "v_evader_m_s": g.v_e[i, 0].tolist()}
             w.add_message(state, log_time=t_ns, publish_time=t_ns, sequence=i, data=json.dumps(msg).encode())
         end = int(ns[-1]) if ns.size else 0
         body = {"scenario": scn.name, "exit_reason": result.exit_reason.value, "message": result.message,
-                "metrics": _summary_metrics(result.metrics)}
+                "metrics": summary_metrics(result.metrics)}
         w.add_message(summary, log_time=end, publish_time=end, sequence=0,
                       data=json.dumps(body, allow_nan=False).encode())
         w.add_metadata("uavgames", {"scenario": scn.name, "kind": scn.kind})

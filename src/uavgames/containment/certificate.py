@@ -1,0 +1,123 @@
+"""Certificates of a containment design computed on the whole follower group (no equal-gain
+assumption), and the local checks of Theorems 10-11.
+
+The closed loop of all followers (5.11) with ``u_i = s c_i K_i xi_i`` (``s = +1`` the sign
+that stabilizes, ``s = -1`` the print of (5.13)) and ``xi = -(H (x) C) delta``:
+
+    delta' = [I (x) A  -  s blkdiag(c_i B K_i) (H (x) C)] delta + (I (x) D) w.
+
+Its eigenvalues and its L2 gain from ``w`` to ``xi / ||C'C||^1/2`` (the left side of (5.12)) are
+computed directly (python-control / slycot ``ab13dd``, cross-checked by Hamiltonian bisection).
+The seed's Lemma 4 decouples the followers through ``T H T^-1 = Lambda``; that needs equal gains
+and a diagonalisable ``H``, neither of which the shipped scenario has.
+
+``worst_case``: the seed's simulation closes ``w_i = -N_i xi_i`` on the well-informed followers;
+the L2 gain is then taken from all remaining disturbance inputs (an external ``w`` added on every
+follower).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from uavgames.containment.game import ContainmentDesign
+from uavgames.hinf.certificate import l2_gain, l2_gain_hamiltonian, performance_output
+from uavgames.linalg.riccati import solve_gare
+
+__all__ = ["GlobalLoop", "global_loop", "LocalCheck", "local_checks", "theorem10_gap"]
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True, eq=False)
+class GlobalLoop:
+    A_cl: FloatArray
+    B_w: FloatArray
+    C_xi: FloatArray  #: ``-(H (x) C) / ||C'C||^1/2``
+    eigenvalues: NDArray[np.complex128]
+    l2_gain: float  #: inf when not Hurwitz
+    l2_gain_check: float  #: Hamiltonian bisection (independent of slycot)
+
+    @property
+    def max_real_eig(self) -> float:
+        return float(np.max(self.eigenvalues.real))
+
+    @property
+    def hurwitz(self) -> bool:
+        return self.max_real_eig < 0
+
+
+def _gain_blocks(d: ContainmentDesign) -> FloatArray:
+    p = d.plant
+    N, n, q = d.graph.n_followers, p.n, p.q
+    blk = np.zeros((N * n, N * q))
+    for f in d.followers:
+        blk[f.index * n:(f.index + 1) * n, f.index * q:(f.index + 1) * q] = f.c * p.B @ f.K
+    return blk
+
+
+def global_loop(d: ContainmentDesign, *, sign: int = +1, worst_case: bool = False) -> GlobalLoop:
+    """Closed loop of all followers (module doc).  ``worst_case`` closes ``w_i = -N_i xi_i`` on the
+    well-informed followers (``sign`` must then be +1: the seed simulates that loop)."""
+    p, g = d.plant, d.graph
+    N = g.n_followers
+    HC = np.kron(g.pinned_laplacian, p.C)  # xi = -HC delta
+    A = np.kron(np.eye(N), p.A) - sign * _gain_blocks(d) @ HC
+    Bw = np.kron(np.eye(N), p.D)
+    if worst_case:
+        q, pw = p.q, p.D.shape[1]
+        Nblk = np.zeros((N * pw, N * q))
+        for i in g.well_informed:
+            Nblk[i * pw:(i + 1) * pw, i * q:(i + 1) * q] = d.followers[i].N
+        A = A + Bw @ Nblk @ HC  # w = -N xi = N HC delta
+    Cxi = -HC / np.sqrt(np.linalg.norm(p.C.T @ p.C, 2))
+    eig = np.linalg.eigvals(A)
+    return GlobalLoop(A, Bw, Cxi, eig[np.argsort(-eig.real)], l2_gain(A, Bw, Cxi), l2_gain_hamiltonian(A, Bw, Cxi))
+
+
+@dataclass(frozen=True)
+class LocalCheck:
+    """Follower ``i``'s loop (5.14) with ``c_i lambda_i``: what Theorem 11 claims about it."""
+
+    index: int
+    max_real_eig: float  #: of ``A - c_i lambda_i B K_i C``
+    max_real_eig_worst_case: float  #: with ``w = gamma^-2 D'P_i delta`` (5.21)
+    l2_gain_cost: float  #: w -> z with ``||z||^2 = d'Q_i d + u'R_i u / (c_i lambda_i)`` (the cost (5.17)); <= gamma
+    l2_gain_xi: float  #: w -> ``xi = -lambda_i C delta`` / ||C'C||^1/2 (the left side of (5.12))
+
+    def to_dict(self) -> dict:
+        return {"follower": self.index + 1, "max_real_eig": self.max_real_eig,
+                "max_real_eig_worst_case": self.max_real_eig_worst_case, "l2_gain_cost": self.l2_gain_cost,
+                "l2_gain_xi": self.l2_gain_xi}
+
+
+def local_checks(d: ContainmentDesign) -> list[LocalCheck]:
+    p = d.plant
+    out = []
+    for f in d.followers:
+        cl = f.c * f.lam
+        Kx = cl * f.K @ p.C  # u = -Kx delta
+        A_cl = p.A - p.B @ Kx
+        A_wc = A_cl + p.D @ (p.D.T @ f.P) / d.gamma**2
+        Cz = performance_output(d.Q[f.index], d.R[f.index] / cl, Kx)
+        Cxi = f.lam * p.C / np.sqrt(np.linalg.norm(p.C.T @ p.C, 2))
+        out.append(LocalCheck(f.index, float(np.max(np.linalg.eigvals(A_cl).real)),
+                              float(np.max(np.linalg.eigvals(A_wc).real)), l2_gain(A_cl, p.D, Cz),
+                              l2_gain(A_cl, p.D, Cxi)))
+    return out
+
+
+def theorem10_gap(d: ContainmentDesign) -> float:
+    """Theorem 10 checked: solve the graphical-game ARE (5.31) with ``F = A + gamma^-2 D D'P_i`` and
+    ``Qtilde_i`` (5.41) independently (a CARE) and return ``max_i ||Ptilde_i - P_i|| / ||P_i||``."""
+    p = d.plant
+    gap = 0.0
+    for f in d.followers:
+        F = p.A + p.D @ p.D.T @ f.P / d.gamma**2
+        Qt = 0.5 * (f.Q_tilde + f.Q_tilde.T)
+        Pt = np.asarray(solve_gare(F, p.B, Qt, d.R[f.index] / (f.c * f.lam)).P)
+        gap = max(gap, float(np.linalg.norm(Pt - f.P, 2) / np.linalg.norm(f.P, 2)))
+    return gap
