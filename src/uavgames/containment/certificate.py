@@ -11,9 +11,9 @@ computed directly (python-control / slycot ``ab13dd``, cross-checked by Hamilton
 The seed's Lemma 4 decouples the followers through ``T H T^-1 = Lambda``; that needs equal gains
 and a diagonalisable ``H``, neither of which the shipped scenario has.
 
-``worst_case``: the seed's simulation closes ``w_i = -N_i xi_i`` on the well-informed followers;
-the L2 gain is then taken from all remaining disturbance inputs (an external ``w`` added on every
-follower).
+``worst_case``: the seed's simulation closes ``w_i = -N_i xi_i`` on the well-informed followers
+(``form="game"``: ``w_i = -N_i xi_i / lambda_i``, the local game's (5.21)); the L2 gain is then
+taken from all remaining disturbance inputs (an external ``w`` added on every follower).
 """
 
 from __future__ import annotations
@@ -27,9 +27,12 @@ from uavgames.containment.game import ContainmentDesign
 from uavgames.hinf.certificate import l2_gain, l2_gain_hamiltonian, performance_output
 from uavgames.linalg.riccati import solve_gare
 
-__all__ = ["GlobalLoop", "global_loop", "LocalCheck", "local_checks", "theorem10_gap"]
+__all__ = ["GlobalLoop", "global_loop", "worst_case_scale", "WORST_CASE_FORMS", "LocalCheck", "local_checks", "theorem10_gap"]
 
 FloatArray = NDArray[np.float64]
+
+#: forms of the worst-case disturbance on the well-informed followers (:func:`worst_case_scale`)
+WORST_CASE_FORMS = ("seed", "game")
 
 
 @dataclass(frozen=True, eq=False)
@@ -59,9 +62,23 @@ def _gain_blocks(d: ContainmentDesign) -> FloatArray:
     return blk
 
 
-def global_loop(d: ContainmentDesign, *, sign: int = +1, worst_case: bool = False) -> GlobalLoop:
-    """Closed loop of all followers (module doc).  ``worst_case`` closes ``w_i = -N_i xi_i`` on the
-    well-informed followers (``sign`` must then be +1: the seed simulates that loop)."""
+def worst_case_scale(d: ContainmentDesign, form: str) -> FloatArray:
+    """Per-follower factor ``s_i`` of the worst-case disturbance ``w_i = -s_i N_i xi_i`` on the well-informed
+    followers (0 elsewhere): ``seed``: ``s_i = 1`` (section 5.4, Theorem 11's ``w = -N xi``); ``game``:
+    ``s_i = 1 / lambda_i``, which is the local game's ``w_i = gamma^-2 D'P_i delta_i`` (5.21) for a
+    follower that listens to leaders only (its ``xi_i = -lambda_i C delta_i``).  The seed's form is
+    ``lambda_i`` times (5.21) there (seed-notes C7)."""
+    if form not in WORST_CASE_FORMS:
+        raise ValueError(f"worst-case form must be one of {WORST_CASE_FORMS}; got {form!r}")
+    s = np.zeros(d.graph.n_followers)
+    for i in d.graph.well_informed:
+        s[i] = 1.0 if form == "seed" else 1.0 / d.followers[i].lam
+    return s
+
+
+def global_loop(d: ContainmentDesign, *, sign: int = +1, worst_case: bool = False, form: str = "seed") -> GlobalLoop:
+    """Closed loop of all followers (module doc).  ``worst_case`` closes ``w_i = -s_i N_i xi_i`` on the
+    well-informed followers (:func:`worst_case_scale` of ``form``)."""
     p, g = d.plant, d.graph
     N = g.n_followers
     HC = np.kron(g.pinned_laplacian, p.C)  # xi = -HC delta
@@ -70,8 +87,9 @@ def global_loop(d: ContainmentDesign, *, sign: int = +1, worst_case: bool = Fals
     if worst_case:
         q, pw = p.q, p.D.shape[1]
         Nblk = np.zeros((N * pw, N * q))
+        scale = worst_case_scale(d, form)
         for i in g.well_informed:
-            Nblk[i * pw:(i + 1) * pw, i * q:(i + 1) * q] = d.followers[i].N
+            Nblk[i * pw:(i + 1) * pw, i * q:(i + 1) * q] = scale[i] * d.followers[i].N
         A = A + Bw @ Nblk @ HC  # w = -N xi = N HC delta
     Cxi = -HC / np.sqrt(np.linalg.norm(p.C.T @ p.C, 2))
     eig = np.linalg.eigvals(A)

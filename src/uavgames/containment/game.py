@@ -178,7 +178,7 @@ def design(plant: ContainmentPlant, graph: ContainmentGraph, Q, R, gamma: float,
         raise DesignConditionError(
             f"Theorem 10 needs Qtilde_i = Q_i - gamma^-2 P_i D D' P_i (5.41) positive semidefinite; for follower(s) "
             f"{', '.join(str(b.index + 1) for b in bad)} it is not (follower {f.index + 1}: smallest eigenvalue "
-            f"{f.theorem10_min_eig * np.linalg.norm(Qs[f.index], 2):.4g}); increase gains.Q (or gamma)")
+            f"{f.theorem10_min_eig * np.linalg.norm(Qs[f.index], 2):.4g}); increase gains.Q, lower gains.R or raise gains.gamma")
     m547 = tuple(sufficient_condition_margin(plant.B, Rs[i], plant.D, gamma, 1.0) for i in range(N))
     m550 = tuple(sufficient_condition_margin(plant.B, Rs[i], plant.D, gamma, 2.0) for i in range(N))
     return ContainmentDesign(plant, graph, float(gamma), tuple(Qs), tuple(Rs), tuple(out), m547, m550)

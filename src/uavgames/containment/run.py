@@ -33,8 +33,9 @@ class ContainmentRun(RunResult):
     thrust; ``lti``: ``m g + u_mu``), ``hover_thrust_N`` (``m g``), ``max_abs_tilt_rad`` (largest
     roll or pitch reached), ``final_containment_error`` (largest ``|xi_i|`` entry at the end),
     ``global_max_real_eig`` and ``global_l2_gain`` (all followers, ``w -> xi``, as ``analyze``),
-    ``global_l2_gain_worst_case`` (with ``w_i = -N_i xi_i`` closed on the well-informed followers;
-    ``None`` without ``disturbance.worst_case``) and ``t_end_s``.
+    ``global_max_real_eig_worst_case`` / ``global_l2_gain_worst_case`` (with the worst-case
+    disturbance of ``disturbance.form`` closed on the well-informed followers; ``None`` without
+    ``disturbance.worst_case``) and ``t_end_s``.
     """
 
     built: BuiltContainment | None = None
@@ -59,7 +60,7 @@ def run(scn, progress: Progress | None = None, *, stop: StopSignal | None = None
     """Solve the followers' games, certify the whole loop, and fly the followers."""
     b = scn.to_domain()
     loop = global_loop(b.design)
-    loop_wc = global_loop(b.design, worst_case=True) if b.sim.worst_case else None
+    loop_wc = global_loop(b.design, worst_case=True, form=b.sim.worst_case_form) if b.sim.worst_case else None
     tr = simulate(b.design, b.leaders, b.followers, b.sim, b.params, stop=stop,
                   progress=None if progress is None else (lambda f: progress(0.95 * f)))
     hull_t, hull = _hull_series(b, tr)
@@ -74,6 +75,7 @@ def run(scn, progress: Progress | None = None, *, stop: StopSignal | None = None
         "max_abs_tilt_rad": float(np.max(np.abs(tr.euler[..., :2]))),
         "final_containment_error": float(np.max(np.abs(tr.xi[-1]))),
         "global_max_real_eig": loop.max_real_eig,
+        "global_max_real_eig_worst_case": None if loop_wc is None else loop_wc.max_real_eig,
         "global_l2_gain": _finite(loop.l2_gain),
         "global_l2_gain_worst_case": None if loop_wc is None else _finite(loop_wc.l2_gain),
         "t_end_s": tr.t_end,

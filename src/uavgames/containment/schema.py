@@ -19,7 +19,7 @@ from uavgames.constants import G
 from uavgames.containment.game import ContainmentDesign, check_plant, design
 from uavgames.containment.graphs import ContainmentGraph
 from uavgames.containment.simulate import SimSettings, hover_plant_matrices
-from uavgames.core.schema import Bool, FiniteFloat, Matrix, Model, PosFloat, ScenarioHeader
+from uavgames.core.schema import Bool, FiniteFloat, Matrix, Model, PosFloat, ScenarioHeader, no_effect
 from uavgames.models.quadrotor import QuadrotorParams
 from uavgames.sim.integrate import whole_multiple
 
@@ -88,9 +88,18 @@ class FollowersConfig(Model):
 
 
 class DisturbanceConfig(Model):
-    """``worst_case``: the seed's ``w_i = -N_i xi_i`` on the well-informed followers (section 5.4)."""
+    """``worst_case``: a worst-case disturbance on the well-informed followers; ``form``: ``seed`` --
+    ``w_i = -N_i xi_i`` as simulated in section 5.4 -- or ``game`` -- ``w_i = -N_i xi_i / lambda_i``,
+    the local game's worst case (5.21) (seed-notes C7)."""
 
     worst_case: Bool = True
+    form: Literal["seed", "game"] = "seed"
+
+    @model_validator(mode="after")
+    def _form(self) -> "DisturbanceConfig":
+        if not self.worst_case:
+            no_effect(self, ("form",), "disturbance.", "with disturbance.worst_case: false")
+        return self
 
 
 class ContainmentSimConfig(Model):
@@ -182,7 +191,7 @@ class ContainmentScenario(ScenarioHeader):
         s = self.sim
         settings = SimSettings(t_final=s.t_final, dt=s.dt, control_dt=s.control_dt, sample_dt=s.sample_dt,
                                dynamics=s.dynamics, tilt_limit=s.tilt_limit, yaw=s.yaw,
-                               worst_case=self.disturbance.worst_case)
+                               worst_case=self.disturbance.worst_case, worst_case_form=self.disturbance.form)
         return BuiltContainment(self.design_domain(), np.asarray(self.leaders.positions, float),
                                 np.asarray(self.followers.initial_positions, float), settings,
                                 QuadrotorParams(mass=self.plant.mass, g=self.plant.g))

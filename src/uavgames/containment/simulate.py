@@ -3,7 +3,8 @@
 Leaders are static (the linear model is taken at hover).  Every control period ``T`` each follower
 measures its output and its neighbours', forms ``xi_i`` (5.4), and applies ``u_i = c_i K_i xi_i``
 (the sign that stabilizes, seed-notes C4).  The well-informed followers may carry the seed's
-worst-case disturbance ``w_i = -N_i xi_i``; an external ``w(t)`` can be added on every follower.
+worst-case disturbance ``w_i = -N_i xi_i`` (or the local game's, ``worst_case_form="game"``); an
+external ``w(t)`` can be added on every follower.
 
 ``dynamics``:
 
@@ -24,6 +25,7 @@ from typing import Callable
 import numpy as np
 from numpy.typing import NDArray
 
+from uavgames.containment.certificate import worst_case_scale
 from uavgames.containment.game import ContainmentDesign
 from uavgames.containment.hull import local_errors
 from uavgames.control.attitude import AttitudePID, AttitudeState, attitude_control
@@ -57,7 +59,8 @@ class SimSettings:
     dynamics: str = "nonlinear"  #: ``nonlinear`` or ``lti``
     tilt_limit: float = float(np.pi / 6)
     yaw: float = 0.0  #: c_psi [rad]
-    worst_case: bool = True  #: ``w_i = -N_i xi_i`` on the well-informed followers
+    worst_case: bool = True  #: ``w_i = -s_i N_i xi_i`` on the well-informed followers
+    worst_case_form: str = "seed"  #: ``s_i``: see :func:`uavgames.containment.certificate.worst_case_scale`
     position_bound: float = 1e4
 
     @property
@@ -107,9 +110,7 @@ def simulate(d: ContainmentDesign, leader_pos: FloatArray, follower_pos: FloatAr
     y_l = xl @ p.C.T
     CK = np.stack([f.c * f.K for f in d.followers])  # (N, m, q)
     Nw = np.stack([f.N for f in d.followers])  # (N, p, q)
-    wc_mask = np.zeros(N, bool)
-    if cfg.worst_case:
-        wc_mask[list(g.well_informed)] = True
+    wc_scale = worst_case_scale(d, cfg.worst_case_form) if cfg.worst_case else np.zeros(N)
     nonlinear = cfg.dynamics == "nonlinear"
     x = np.zeros((N, N_STATE if nonlinear else 6))
     x[:, :3] = follower_pos
@@ -125,7 +126,7 @@ def simulate(d: ContainmentDesign, leader_pos: FloatArray, follower_pos: FloatAr
         t = k * cfg.control_dt
         xi = local_errors(g, x[:, :6] @ p.C.T, y_l)
         u = np.einsum("imq,iq->im", CK, xi)
-        w = np.where(wc_mask[:, None], -np.einsum("ipq,iq->ip", Nw, xi), 0.0)
+        w = -wc_scale[:, None] * np.einsum("ipq,iq->ip", Nw, xi)
         if w_ext is not None:
             w = w + np.asarray(w_ext(t), float).reshape(w.shape)
         if nonlinear:
@@ -150,7 +151,7 @@ def simulate(d: ContainmentDesign, leader_pos: FloatArray, follower_pos: FloatAr
         if k == n:
             break
         if stop is not None and stop.is_set():
-            reason, message = ExitReason.INTERRUPTED, f"{stop.reason()} at t = {t:.4g} s"
+            reason, message = ExitReason.INTERRUPTED, f"{stop.reason} at t = {t:.4g} s"
             break
         dw = w @ p.D.T  # (N, 6) disturbance on position/velocity
 
