@@ -157,13 +157,15 @@ def test_small_q_is_a_design_condition_error(verb, tmp_path):
     _has(msg, "Theorem 10", "Qtilde", "positive semidefinite", "follower(s) 1, 2, 3, 4", "gains.Q", "gamma")
 
 
-@pytest.mark.xfail(strict=True, reason="the DesignConditionError message's first advice, 'increase gains.Q', "
-                   "does not clear it: scaling Q up makes Qtilde_i = Q_i - gamma^-2 P_i D D' P_i more negative "
-                   "(P_i grows with Q_i, the subtracted term with its square); only raising the velocity "
-                   "weights, lowering R or raising gamma helps")
-def test_following_the_increase_q_advice_clears_the_design_error():
-    big = "gains.Q=[1, 1, 1, 0.01, 0.01, 0.01]"  # 10 x SMALL_Q
-    load_scenario(SCENARIO, [big]).design_domain()
+def test_the_design_error_advice_clears_it_and_scaling_q_does_not():
+    """The message advises lower R or higher gamma; scaling Q up (which it warns against) makes the
+    smallest eigenvalue of Qtilde_i more negative."""
+    with pytest.raises(DesignConditionError, match="lower gains.R or raise gains.gamma") as err:
+        load_scenario(SCENARIO, [SMALL_Q]).design_domain()
+    assert "does not help" in str(err.value)
+    load_scenario(SCENARIO, [SMALL_Q, "gains.R=[0.1, 0.1, 0.1, 0.1]"]).design_domain()
+    with pytest.raises(DesignConditionError):
+        load_scenario(SCENARIO, ["gains.Q=[1, 1, 1, 0.01, 0.01, 0.01]"]).design_domain()  # 10 x SMALL_Q
 
 
 # ----------------------------------------------------------------- shapes against the graph
@@ -300,16 +302,11 @@ def test_error_without_json_is_one_line_on_stderr(tmp_path):
 
 # ----------------------------------------------------------------- numerical extremes (found here)
 
-@pytest.mark.xfail(strict=True, reason="gains.gamma=1e300 overflows gamma**2 in linalg.riccati.prepare_problem: "
-                   "OverflowError reported as InternalError ('this is a bug') instead of a named error")
 @VERBS
 def test_huge_gamma_is_a_named_error(verb, tmp_path):
     _fails(verb, ["gains.gamma=1e300", *FAST], tmp_path, None, written=(LOCK_NAME,) if verb == "run" else ())
 
 
-@pytest.mark.xfail(strict=True, reason="gains.gamma=1e8 (almost no attenuation demand, close to the LQR limit) "
-                   "fails with RiccatiError 'Matrix r is numerically singular' and the advice 'increase gamma', "
-                   "which makes it worse; gamma <= 1e7 solves")
 def test_large_gamma_does_not_advise_a_larger_gamma(tmp_path):
     res = runner.invoke(cli.app, ["analyze", SCENARIO, "--set", "gains.gamma=1e8", "--json"])
     out = _strict(res.stdout)

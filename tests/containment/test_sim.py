@@ -48,7 +48,7 @@ def test_hover_model_is_the_linearisation_of_the_chapter2_quadrotor():
     np.testing.assert_allclose(J, B[3:], atol=1e-6)
 
 
-def _sampled_data_reference(d, leaders, followers, T, n_steps, worst_case):
+def _sampled_data_reference(d, leaders, followers, T, n_steps, form):
     """x_{k+1} = Phi x_k + Gam (u_k, w_k) for all followers, with u, w computed from x_k."""
     p, g = d.plant, d.graph
     N, n, m, pw = g.n_followers, p.n, p.B.shape[1], p.D.shape[1]
@@ -65,23 +65,27 @@ def _sampled_data_reference(d, leaders, followers, T, n_steps, worst_case):
             + g.leader_pinning @ yl - g.leader_pinning.sum(1)[:, None] * y
         u = np.stack([f.c * f.K @ xi[i] for i, f in enumerate(d.followers)])
         w = np.zeros((N, pw))
-        if worst_case:
-            for i in g.well_informed:
+        for i in g.well_informed:
+            if form == "seed":
                 w[i] = -d.followers[i].N @ xi[i]
+            elif form == "game":  # (5.21) on the distance from the Lemma-3 target (the leaders' centroid here)
+                target = np.r_[leaders.mean(axis=0), np.zeros(3)]
+                w[i] = p.D.T @ d.followers[i].P @ (x[i] - target) / d.gamma**2
         x = x @ Phi.T + u @ Gu.T + w @ Gw.T
         out.append(x.copy())
     return np.array(out)
 
 
-@pytest.mark.parametrize("worst_case", [True, False])
-def test_lti_simulation_matches_the_sampled_data_solution(worst_case):
+@pytest.mark.parametrize("form", ["seed", "game", None])
+def test_lti_simulation_matches_the_sampled_data_solution(form):
     b = load_scenario("mlf-quadrotor").to_domain()
-    cfg = SimSettings(t_final=3.0, dt=0.002, control_dt=0.01, sample_dt=0.01, dynamics="lti", worst_case=worst_case)
+    cfg = SimSettings(t_final=3.0, dt=0.002, control_dt=0.01, sample_dt=0.01, dynamics="lti",
+                      worst_case=form is not None, worst_case_form=form or "seed")
     tr = simulate(b.design, b.leaders, b.followers, cfg, b.params)
-    ref = _sampled_data_reference(b.design, b.leaders, b.followers, 0.01, cfg.n_control, worst_case)
+    ref = _sampled_data_reference(b.design, b.leaders, b.followers, 0.01, cfg.n_control, form)
     np.testing.assert_allclose(tr.state, ref, atol=1e-9)
     assert tr.exit_reason is ExitReason.FINISHED
-    if worst_case:
+    if form is not None:
         assert np.abs(tr.w[:, 0]).max() > 0 and np.all(tr.w[:, 1:] == 0)  # only follower 1 is well-informed
     else:
         assert np.all(tr.w == 0)
@@ -148,8 +152,10 @@ def test_seed_worst_case_form_destabilizes_a_strongly_pinned_follower(tmp_path):
     assert res["exit_reason"] == "diverged"
 
 
-def test_followers_reach_the_seed_hull(tmp_path):
-    m = _run(tmp_path, "sim.t_final=60")
+@pytest.mark.parametrize("yaw", [0.0, 1.5])
+def test_followers_reach_the_seed_hull(tmp_path, yaw):
+    """Also at a heading far from the linearisation's psi = 0: the inputs are rotated into the heading."""
+    m = _run(tmp_path, "sim.t_final=60", f"sim.yaw={yaw}")
     d0, d1 = np.array(m["initial_hull_distance_m"]), np.array(m["final_hull_distance_m"])
     assert np.all(d1 < 1e-3 * d0.max())
     L = load_scenario("mlf-quadrotor").to_domain().leaders

@@ -7,7 +7,7 @@ and ``global_l2_gain`` (all followers together, the stabilizing sign ``u_i = + c
 ``theorem10_psd``, ``sufficient_condition`` ((5.50) with ``c_i lambda_i >= 1``), and the details:
 ``remarks_17_18``, ``seed_sign`` (the loop with (5.13)'s ``u_i = - c_i K_i xi_i``),
 ``worst_case`` (the loop with ``w_i = -N_i xi_i`` on the well-informed followers, section 5.4),
-``worst_case_game`` (with the local game's ``w_i = -N_i xi_i / lambda_i``, (5.21)), ``local``
+``worst_case_game`` (with the local game's ``w_i = gamma^-2 D'P_i delta_i``, (5.21)), ``local``
 (Theorem 11 per follower), ``theorem10_gap``, ``condition_547``, ``hover_thrust_N``.
 """
 
@@ -60,7 +60,7 @@ def design_summary(d: ContainmentDesign) -> dict:
                       "hurwitz": minus.hurwitz},
         "worst_case": {"law": "w_i = -N_i xi_i on the well-informed followers", "max_real_eig": wc.max_real_eig,
                        "hurwitz": wc.hurwitz, "l2_gain": _finite(wc.l2_gain)},
-        "worst_case_game": {"law": "w_i = -N_i xi_i / lambda_i (5.21) on the well-informed followers",
+        "worst_case_game": {"law": "w_i = gamma^-2 D'P_i delta_i (5.21) on the well-informed followers",
                             "max_real_eig": wc_game.max_real_eig, "hurwitz": wc_game.hurwitz,
                             "l2_gain": _finite(wc_game.l2_gain)},
         "local": [c.to_dict() for c in local_checks(d)],

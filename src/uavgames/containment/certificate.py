@@ -12,7 +12,7 @@ The seed's Lemma 4 decouples the followers through ``T H T^-1 = Lambda``; that n
 and a diagonalisable ``H``, neither of which the shipped scenario has.
 
 ``worst_case``: the seed's simulation closes ``w_i = -N_i xi_i`` on the well-informed followers
-(``form="game"``: ``w_i = -N_i xi_i / lambda_i``, the local game's (5.21)); the L2 gain is then
+(``form="game"``: the local game's ``w_i = gamma^-2 D'P_i delta_i`` (5.21)); the L2 gain is then
 taken from all remaining disturbance inputs (an external ``w`` added on every follower).
 """
 
@@ -27,11 +27,11 @@ from uavgames.containment.game import ContainmentDesign
 from uavgames.hinf.certificate import l2_gain, l2_gain_hamiltonian, performance_output
 from uavgames.linalg.riccati import solve_gare
 
-__all__ = ["GlobalLoop", "global_loop", "worst_case_scale", "WORST_CASE_FORMS", "LocalCheck", "local_checks", "theorem10_gap"]
+__all__ = ["GlobalLoop", "global_loop", "worst_case_gains", "WORST_CASE_FORMS", "LocalCheck", "local_checks", "theorem10_gap"]
 
 FloatArray = NDArray[np.float64]
 
-#: forms of the worst-case disturbance on the well-informed followers (:func:`worst_case_scale`)
+#: forms of the worst-case disturbance on the well-informed followers (:func:`worst_case_gains`)
 WORST_CASE_FORMS = ("seed", "game")
 
 
@@ -62,35 +62,40 @@ def _gain_blocks(d: ContainmentDesign) -> FloatArray:
     return blk
 
 
-def worst_case_scale(d: ContainmentDesign, form: str) -> FloatArray:
-    """Per-follower factor ``s_i`` of the worst-case disturbance ``w_i = -s_i N_i xi_i`` on the well-informed
-    followers (0 elsewhere): ``seed``: ``s_i = 1`` (section 5.4, Theorem 11's ``w = -N xi``); ``game``:
-    ``s_i = 1 / lambda_i``, which is the local game's ``w_i = gamma^-2 D'P_i delta_i`` (5.21) for a
-    follower that listens to leaders only (its ``xi_i = -lambda_i C delta_i``).  The seed's form is
-    ``lambda_i`` times (5.21) there (seed-notes C7)."""
+def worst_case_gains(d: ContainmentDesign, form: str) -> tuple[FloatArray, FloatArray]:
+    """The worst-case disturbance on the well-informed followers as ``w = -S xi + G_x delta``.
+
+    ``seed``: ``w_i = -N_i xi_i`` (section 5.4, Theorem 11's ``w = -N xi``): returns ``S`` = blkdiag of
+    ``N_i`` (zero blocks elsewhere) and ``G_x = 0``.  ``game``: the local game's own worst case (5.21)
+    ``w_i = gamma^-2 D'P_i delta_i`` with ``delta_i`` the follower's state minus its Lemma-3 target:
+    ``S = 0``, ``G_x`` = blkdiag of ``gamma^-2 D'P_i``.  For a follower that listens to leaders only,
+    ``xi_i = -lambda_i C delta_i``, so the seed's form is ``lambda_i`` times (5.21) (seed-notes C7).
+    """
     if form not in WORST_CASE_FORMS:
         raise ValueError(f"worst-case form must be one of {WORST_CASE_FORMS}; got {form!r}")
-    s = np.zeros(d.graph.n_followers)
-    for i in d.graph.well_informed:
-        s[i] = 1.0 if form == "seed" else 1.0 / d.followers[i].lam
-    return s
+    p, g = d.plant, d.graph
+    N, n, q, pw = g.n_followers, p.n, p.q, p.D.shape[1]
+    S, Gx = np.zeros((N * pw, N * q)), np.zeros((N * pw, N * n))
+    for i in g.well_informed:
+        f = d.followers[i]
+        if form == "seed":
+            S[i * pw:(i + 1) * pw, i * q:(i + 1) * q] = f.N
+        else:
+            Gx[i * pw:(i + 1) * pw, i * n:(i + 1) * n] = p.D.T @ f.P / d.gamma**2
+    return S, Gx
 
 
 def global_loop(d: ContainmentDesign, *, sign: int = +1, worst_case: bool = False, form: str = "seed") -> GlobalLoop:
-    """Closed loop of all followers (module doc).  ``worst_case`` closes ``w_i = -s_i N_i xi_i`` on the
-    well-informed followers (:func:`worst_case_scale` of ``form``)."""
+    """Closed loop of all followers (module doc).  ``worst_case`` closes the worst-case disturbance of
+    ``form`` on the well-informed followers (:func:`worst_case_gains`)."""
     p, g = d.plant, d.graph
     N = g.n_followers
     HC = np.kron(g.pinned_laplacian, p.C)  # xi = -HC delta
     A = np.kron(np.eye(N), p.A) - sign * _gain_blocks(d) @ HC
     Bw = np.kron(np.eye(N), p.D)
     if worst_case:
-        q, pw = p.q, p.D.shape[1]
-        Nblk = np.zeros((N * pw, N * q))
-        scale = worst_case_scale(d, form)
-        for i in g.well_informed:
-            Nblk[i * pw:(i + 1) * pw, i * q:(i + 1) * q] = scale[i] * d.followers[i].N
-        A = A + Bw @ Nblk @ HC  # w = -N xi = N HC delta
+        S, Gx = worst_case_gains(d, form)
+        A = A + Bw @ (S @ HC + Gx)  # w = -S xi + Gx delta, xi = -HC delta
     Cxi = -HC / np.sqrt(np.linalg.norm(p.C.T @ p.C, 2))
     eig = np.linalg.eigvals(A)
     return GlobalLoop(A, Bw, Cxi, eig[np.argsort(-eig.real)], l2_gain(A, Bw, Cxi), l2_gain_hamiltonian(A, Bw, Cxi))

@@ -151,7 +151,7 @@ def design(plant: ContainmentPlant, graph: ContainmentGraph, Q, R, gamma: float,
 
     ``Q``, ``R``: one matrix for all followers or a sequence of N; ``c``: N coupling gains.
     Raises :class:`DesignConditionError` when a ``Qtilde_i`` (5.41) is not PSD (Theorem 10's proof
-    needs it), naming the follower and how much larger ``Q_i`` must be.
+    needs it), naming the followers, the smallest eigenvalue and what clears it.
     """
     N = graph.n_followers
     lam = graph.node_lambdas()
@@ -178,7 +178,8 @@ def design(plant: ContainmentPlant, graph: ContainmentGraph, Q, R, gamma: float,
         raise DesignConditionError(
             f"Theorem 10 needs Qtilde_i = Q_i - gamma^-2 P_i D D' P_i (5.41) positive semidefinite; for follower(s) "
             f"{', '.join(str(b.index + 1) for b in bad)} it is not (follower {f.index + 1}: smallest eigenvalue "
-            f"{f.theorem10_min_eig * np.linalg.norm(Qs[f.index], 2):.4g}); increase gains.Q, lower gains.R or raise gains.gamma")
+            f"{f.theorem10_min_eig * np.linalg.norm(Qs[f.index], 2):.4g}); lower gains.R or raise gains.gamma "
+            f"(scaling all of gains.Q up does not help: P_i grows with Q_i and the subtracted term with its square)")
     m547 = tuple(sufficient_condition_margin(plant.B, Rs[i], plant.D, gamma, 1.0) for i in range(N))
     m550 = tuple(sufficient_condition_margin(plant.B, Rs[i], plant.D, gamma, 2.0) for i in range(N))
     return ContainmentDesign(plant, graph, float(gamma), tuple(Qs), tuple(Rs), tuple(out), m547, m550)

@@ -60,8 +60,8 @@ class HullDistance:
     One second-order-cone program per call, separable by point (a small QP per follower,
     ``min ||sum_j gamma_j y_j - p||`` over the simplex), compiled once by cvxpy and solved by
     Clarabel: ``d = HullDistance(leaders); d(points)``.  The returned distance is recomputed from
-    the solver's weights after projecting them onto the simplex, so it is the exact distance to a
-    point of the hull (an upper bound on the true distance that is tight to the solver's tolerance).
+    the solver's weights after clipping them at 0 and renormalising them to sum 1, so it is the exact
+    distance to a point of the hull (an upper bound on the true distance, tight to the solver's tolerance).
     """
 
     def __init__(self, leaders: ArrayLike, n_points: int) -> None:

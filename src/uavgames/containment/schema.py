@@ -89,8 +89,8 @@ class FollowersConfig(Model):
 
 class DisturbanceConfig(Model):
     """``worst_case``: a worst-case disturbance on the well-informed followers; ``form``: ``seed`` --
-    ``w_i = -N_i xi_i`` as simulated in section 5.4 -- or ``game`` -- ``w_i = -N_i xi_i / lambda_i``,
-    the local game's worst case (5.21) (seed-notes C7)."""
+    ``w_i = -N_i xi_i`` as simulated in section 5.4 -- or ``game`` -- the local game's worst case (5.21)
+    ``w_i = gamma^-2 D'P_i delta_i`` on the follower's distance from its Lemma-3 target (seed-notes C7)."""
 
     worst_case: Bool = True
     form: Literal["seed", "game"] = "seed"

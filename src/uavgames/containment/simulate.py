@@ -3,7 +3,7 @@
 Leaders are static (the linear model is taken at hover).  Every control period ``T`` each follower
 measures its output and its neighbours', forms ``xi_i`` (5.4), and applies ``u_i = c_i K_i xi_i``
 (the sign that stabilizes, seed-notes C4).  The well-informed followers may carry the seed's
-worst-case disturbance ``w_i = -N_i xi_i`` (or the local game's, ``worst_case_form="game"``); an
+worst-case disturbance ``w_i = -N_i xi_i`` (or the local game's (5.21), ``worst_case_form="game"``); an
 external ``w(t)`` can be added on every follower.
 
 ``dynamics``:
@@ -12,8 +12,10 @@ external ``w(t)`` can be added on every follower.
   held over the control period);
 * ``nonlinear``: the chapter-2 rigid-body quadrotor (:func:`uavgames.models.quadrotor.dynamics`)
   with its rotors and inner PID attitude loop (:func:`uavgames.control.attitude.attitude_control`)
-  tracking the set points of section 5.4: ``theta_d = u_theta``, ``phi_d = u_phi`` (each kept
-  within ``+-tilt_limit``), ``psi_d = c_psi + u_psi``, thrust ``mu_d = m g + u_mu``; the
+  tracking the set points of section 5.4: ``theta_d = u_theta``, ``phi_d = u_phi`` (rotated into the
+  measured heading ``psi``, since (5.55) is linearised at ``psi = 0``, then each kept within
+  ``+-tilt_limit``), ``psi_d = c_psi + u_psi``, thrust ``mu_d = m g + u_mu`` (the inner loop's
+  (2.18) with ``w_d' = u_mu / m``, so the rotors give ``mu_d`` to first order at any tilt); the
   disturbance enters as the acceleration ``D w`` on the position/velocity states, as in (5.55).
 """
 
@@ -25,12 +27,12 @@ from typing import Callable
 import numpy as np
 from numpy.typing import NDArray
 
-from uavgames.containment.certificate import worst_case_scale
+from uavgames.containment.certificate import worst_case_gains
 from uavgames.containment.game import ContainmentDesign
-from uavgames.containment.hull import local_errors
+from uavgames.containment.hull import containment_target, local_errors
 from uavgames.control.attitude import AttitudePID, AttitudeState, attitude_control
 from uavgames.core.arrays import readonly
-from uavgames.models.layout import EULER, N_STATE, OMEGA, PHI, THETA
+from uavgames.models.layout import EULER, N_STATE, OMEGA, PHI, PSI, THETA
 from uavgames.models.quadrotor import QuadrotorParams, dynamics, rotor_wrench
 from uavgames.sim.guard import StopSignal
 from uavgames.sim.integrate import rk4_step, whole_multiple
@@ -59,8 +61,8 @@ class SimSettings:
     dynamics: str = "nonlinear"  #: ``nonlinear`` or ``lti``
     tilt_limit: float = float(np.pi / 6)
     yaw: float = 0.0  #: c_psi [rad]
-    worst_case: bool = True  #: ``w_i = -s_i N_i xi_i`` on the well-informed followers
-    worst_case_form: str = "seed"  #: ``s_i``: see :func:`uavgames.containment.certificate.worst_case_scale`
+    worst_case: bool = True  #: a worst-case disturbance on the well-informed followers
+    worst_case_form: str = "seed"  #: see :func:`uavgames.containment.certificate.worst_case_gains`
     position_bound: float = 1e4
 
     @property
@@ -109,8 +111,13 @@ def simulate(d: ContainmentDesign, leader_pos: FloatArray, follower_pos: FloatAr
     xl[:, :3] = leader_pos
     y_l = xl @ p.C.T
     CK = np.stack([f.c * f.K for f in d.followers])  # (N, m, q)
-    Nw = np.stack([f.N for f in d.followers])  # (N, p, q)
-    wc_scale = worst_case_scale(d, cfg.worst_case_form) if cfg.worst_case else np.zeros(N)
+    pw = p.D.shape[1]
+    S, Gx = worst_case_gains(d, cfg.worst_case_form if cfg.worst_case else "seed")
+    if not cfg.worst_case:
+        S[:] = 0.0
+    S_i = np.stack([S[i * pw:(i + 1) * pw, i * p.q:(i + 1) * p.q] for i in range(N)])  # (N, p, q)
+    G_i = np.stack([Gx[i * pw:(i + 1) * pw, i * 6:(i + 1) * 6] for i in range(N)])  # (N, p, 6)
+    x_target = containment_target(g, xl)  # (N, 6): Lemma 3's target of the states, for (5.21)
     nonlinear = cfg.dynamics == "nonlinear"
     x = np.zeros((N, N_STATE if nonlinear else 6))
     x[:, :3] = follower_pos
@@ -126,13 +133,16 @@ def simulate(d: ContainmentDesign, leader_pos: FloatArray, follower_pos: FloatAr
         t = k * cfg.control_dt
         xi = local_errors(g, x[:, :6] @ p.C.T, y_l)
         u = np.einsum("imq,iq->im", CK, xi)
-        w = -wc_scale[:, None] * np.einsum("ipq,iq->ip", Nw, xi)
+        w = np.einsum("ipk,ik->ip", G_i, x[:, :6] - x_target) - np.einsum("ipq,iq->ip", S_i, xi)
         if w_ext is not None:
             w = w + np.asarray(w_ext(t), float).reshape(w.shape)
         if nonlinear:
-            eta_d = np.column_stack([np.clip(u[:, 1], -lim, lim), np.clip(u[:, 0], -lim, lim), cfg.yaw + u[:, 2]])
-            mu_d = mass * grav + u[:, 3]
-            wdot_d = mu_d / mass - grav * np.cos(eta_d[:, 0]) * np.cos(eta_d[:, 1])
+            # (5.55) is linearised at psi = 0: rotate the horizontal inputs into the measured heading
+            sp, cp = np.sin(x[:, PSI]), np.cos(x[:, PSI])
+            theta_d = np.clip(u[:, 0] * cp - u[:, 1] * sp, -lim, lim)
+            phi_d = np.clip(u[:, 0] * sp + u[:, 1] * cp, -lim, lim)
+            eta_d = np.column_stack([phi_d, theta_d, cfg.yaw + u[:, 2]])
+            wdot_d = u[:, 3] / mass  # (2.18) then makes the thrust m g + u_mu
             rotor, att, _ = attitude_control(att, x[:, EULER], x[:, OMEGA], eta_d, wdot_d, params, pid, cfg.control_dt)
             mu, tau = rotor_wrench(params, rotor)
             euler = x[:, EULER]

@@ -41,7 +41,7 @@ import scipy.linalg as sla
 from numpy.typing import ArrayLike, NDArray
 
 from uavgames.core.arrays import readonly
-from uavgames.errors import NotStabilizableError, RiccatiError, ShapeError
+from uavgames.errors import NotStabilizableError, ParameterError, RiccatiError, ShapeError
 from uavgames.linalg.checks import (
     as_matrix,
     as_positive_scalar,
@@ -194,6 +194,9 @@ def prepare_problem(
                 "critical level gamma*) or D=None for the plain CARE."
             )
         g = as_positive_scalar("gamma", gamma)
+        if g > 1e150:
+            raise ParameterError(f"gamma = {g:.6g} is too large to square in floating point; for no attenuation "
+                                 "demand at all drop D and gamma (the plain CARE), else pass a smaller gamma.")
     require_stabilizable(A_, B_)
     Rinv_Bt = np.linalg.solve(R_, B_.T)
     S = B_ @ Rinv_Bt
@@ -377,9 +380,14 @@ def solve_gare(
     try:
         P = sla.solve_continuous_are(prob.A, B_aug, prob.Q, R_aug)
     except (np.linalg.LinAlgError, ValueError) as exc:
-        raise RiccatiError(
-            f"solve_gare: scipy.linalg.solve_continuous_are failed ({str(exc).strip()})." + _gamma_hint(prob)
-        ) from exc
+        why = str(exc).strip()
+        if prob.D is not None and "singular" in why and "r" in why.split():
+            hint = (f" gamma = {prob.gamma:.6g} is so large that the stacked weight blkdiag(R, -gamma^2 I) is "
+                    "numerically singular: pass a smaller gamma, or drop D and gamma for the plain CARE (the "
+                    "limit gamma -> inf).")
+        else:
+            hint = _gamma_hint(prob)
+        raise RiccatiError(f"solve_gare: scipy.linalg.solve_continuous_are failed ({why})." + hint) from exc
     return verify_solution(prob, P, "scipy", rtol)
 
 
