@@ -137,3 +137,21 @@ def test_rank_deficient_output_matrix_is_named():
     C[5] = C[4]
     with pytest.raises(RankDeficientError, match="rank"):
         _plant(C)
+
+
+def test_lyapunov_derivatives_of_5_54():
+    """V = d'P d: along the undisturbed loop V' = -d'(c l P B R^-1 B'P + Q + gamma^-2 P D D'P) d (no
+    condition needed); the seed's printed form -d'(P B R^-1 B'P + Q - gamma^-2 P D D'P) d is V' along the
+    worst-case loop (seed-notes C8)."""
+    d = _seed_design()
+    p = d.plant
+    for f in d.followers:
+        cl, P = f.c * f.lam, f.P
+        S = cl * P @ p.B @ np.linalg.inv(R) @ p.B.T @ P
+        W = P @ p.D @ p.D.T @ P / GAMMA**2
+        A_u = p.A - cl * p.B @ np.linalg.inv(R) @ p.B.T @ P
+        A_w = A_u + p.D @ p.D.T @ P / GAMMA**2
+        scale = np.abs(S).max()
+        np.testing.assert_allclose(A_u.T @ P + P @ A_u, -(S + Q + W), atol=1e-10 * scale)
+        np.testing.assert_allclose(A_w.T @ P + P @ A_w, -(S + Q - W), atol=1e-10 * scale)
+        assert np.linalg.eigvalsh(S - W).min() >= -1e-10 * scale  # (5.47) makes the worst-case V' <= -d'Q d
