@@ -99,7 +99,12 @@ def test_cost_output_gain_is_bounded_by_gamma_but_the_xi_gain_is_not():
     assert all(c.l2_gain_cost < GAMMA for c in checks)
     assert all(c.max_real_eig < 0 and c.max_real_eig_worst_case < 0 for c in checks)
     assert max(c.l2_gain_xi for c in checks) > GAMMA  # (5.12) as printed does not follow (seed-notes C5)
-    assert global_loop(d).l2_gain > GAMMA
+    loop = global_loop(d)
+    assert loop.l2_gain > GAMMA
+    # the local bounds do not compose: the group's cost outputs, measured in a simulation too
+    assert loop.l2_gain_cost > GAMMA
+    measured, _ = simulated_l2_gain(d, t_final=400.0, dt=0.02, output="cost")
+    assert 0.97 * loop.l2_gain_cost <= measured <= loop.l2_gain_cost * (1 + 1e-3)
 
 
 def test_conditions_547_550():

@@ -3,7 +3,8 @@
 Keys (strict JSON; unbounded values are ``null``): ``assumption9``, ``pinned_laplacian_eigs``
 (eigenvalues of ``H = sum_j psi_j`` from the definition), ``lambdas`` (each follower's
 ``lambda_i = h_ii``), ``c``, ``K`` / ``N`` (per follower, (5.48)-(5.49)), ``global_max_real_eig``
-and ``global_l2_gain`` (all followers together, the stabilizing sign ``u_i = + c_i K_i xi_i``),
+and ``global_l2_gain`` (all followers together, the stabilizing sign ``u_i = + c_i K_i xi_i``,
+from ``w`` to ``xi``; ``global_l2_gain_cost``: to the outputs the local games weigh),
 ``theorem10_psd``, ``sufficient_condition`` ((5.50) with ``c_i lambda_i >= 1``), and the details:
 ``remarks_17_18``, ``seed_sign`` (the loop with (5.13)'s ``u_i = - c_i K_i xi_i``),
 ``worst_case`` (the loop with ``w_i = -N_i xi_i`` on the well-informed followers, section 5.4),
@@ -51,6 +52,7 @@ def design_summary(d: ContainmentDesign) -> dict:
         "global_max_real_eig": plus.max_real_eig,
         "global_l2_gain": _finite(plus.l2_gain),
         "global_l2_gain_check": _finite(plus.l2_gain_check),
+        "global_l2_gain_cost": _finite(plus.l2_gain_cost),
         "theorem10_psd": d.theorem10_psd,
         "theorem10_min_eig": [f.theorem10_min_eig for f in d.followers],
         "theorem10_gap": theorem10_gap(d),

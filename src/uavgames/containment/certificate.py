@@ -27,7 +27,7 @@ from uavgames.containment.game import ContainmentDesign
 from uavgames.hinf.certificate import l2_gain, l2_gain_hamiltonian, performance_output
 from uavgames.linalg.riccati import solve_gare
 
-__all__ = ["GlobalLoop", "global_loop", "worst_case_gains", "WORST_CASE_FORMS", "LocalCheck", "local_checks", "theorem10_gap"]
+__all__ = ["GlobalLoop", "global_loop", "cost_output", "worst_case_gains", "WORST_CASE_FORMS", "LocalCheck", "local_checks", "theorem10_gap"]
 
 FloatArray = NDArray[np.float64]
 
@@ -41,8 +41,10 @@ class GlobalLoop:
     B_w: FloatArray
     C_xi: FloatArray  #: ``-(H (x) C) / ||C'C||^1/2``
     eigenvalues: NDArray[np.complex128]
-    l2_gain: float  #: inf when not Hurwitz
+    l2_gain: float  #: ``w -> xi / ||C'C||^1/2``; inf when not Hurwitz
     l2_gain_check: float  #: Hamiltonian bisection (independent of slycot)
+    C_cost: FloatArray  #: every follower's cost output (5.17), ``|z_i|^2 = d_i'Q_i d_i + u_i'R_i u_i / (c_i lambda_i)``
+    l2_gain_cost: float  #: ``w -> z`` of all followers together (each local game bounds its own by gamma)
 
     @property
     def max_real_eig(self) -> float:
@@ -98,7 +100,27 @@ def global_loop(d: ContainmentDesign, *, sign: int = +1, worst_case: bool = Fals
         A = A + Bw @ (S @ HC + Gx)  # w = -S xi + Gx delta, xi = -HC delta
     Cxi = -HC / np.sqrt(np.linalg.norm(p.C.T @ p.C, 2))
     eig = np.linalg.eigvals(A)
-    return GlobalLoop(A, Bw, Cxi, eig[np.argsort(-eig.real)], l2_gain(A, Bw, Cxi), l2_gain_hamiltonian(A, Bw, Cxi))
+    Cz = cost_output(d)
+    return GlobalLoop(A, Bw, Cxi, eig[np.argsort(-eig.real)], l2_gain(A, Bw, Cxi), l2_gain_hamiltonian(A, Bw, Cxi),
+                      Cz, l2_gain(A, Bw, Cz))
+
+
+def cost_output(d: ContainmentDesign) -> FloatArray:
+    """``z = C_z delta`` stacking every follower's ``[Q_i^1/2 delta_i; (R_i / (c_i lambda_i))^1/2 u_i]`` with
+    ``u_i = c_i K_i xi_i`` and ``xi = -(H (x) C) delta``: the outputs the local games (5.17) weigh."""
+    p, g = d.plant, d.graph
+    N, n, m = g.n_followers, p.n, p.B.shape[1]
+    HC = np.kron(g.pinned_laplacian, p.C)
+    rows = []
+    for f in d.followers:
+        i = f.index
+        Qh = performance_output(d.Q[i], np.eye(m), np.zeros((m, n)))[:-m]  # Q_i^1/2 (its nonzero rows)
+        sel = np.zeros((Qh.shape[0], N * n))
+        sel[:, i * n:(i + 1) * n] = Qh
+        Rh = np.linalg.cholesky(d.R[i] / (f.c * f.lam)).T
+        u_i = -f.c * f.K @ HC[i * p.q:(i + 1) * p.q]  # u_i as a function of delta
+        rows += [sel, Rh @ u_i]
+    return np.vstack(rows)
 
 
 @dataclass(frozen=True)

@@ -28,35 +28,46 @@ def _summary() -> dict:
     return design_summary(load_scenario(SCENARIO).design_domain())
 
 
-def simulated_l2_gain(d, t_final: float = 400.0, dt: float = 0.01) -> tuple[float, float]:
+def simulated_l2_gain(d, t_final: float = 400.0, dt: float = 0.01, output: str = "xi") -> tuple[float, float]:
     """The L2 gain measured in a simulation: the LTI followers (5.55) driven from rest by the worst-case
     input of the computed norm (a sinusoid at the peak frequency along the top singular vector of
-    ``G(j w_peak)``), ``(int xi'xi / int w'w)^1/2`` over the last half of the run.  Returns
-    ``(measured, peak frequency)``."""
+    ``G(j w_peak)``), ``(int z'z / int w'w)^1/2`` over the last half of the run, with ``z`` the
+    containment errors ``xi / ||C'C||^1/2`` (``output="xi"``) or every follower's cost output
+    ``[Q_i^1/2 delta_i; (R_i / (c_i lambda_i))^1/2 u_i]`` built from the simulated states and inputs
+    (``output="cost"``).  Returns ``(measured, peak frequency)``."""
     loop = global_loop(d)
-    A, Bw, Cx = loop.A_cl, loop.B_w, loop.C_xi
+    A, Bw = loop.A_cl, loop.B_w
+    Cz = loop.C_xi if output == "xi" else loop.C_cost
     w_grid = np.concatenate([[0.0], np.logspace(-3, 2, 2000)])
     best = (0.0, 0.0, None)
     n = A.shape[0]
     for w in w_grid:
-        G = Cx @ np.linalg.solve(1j * w * np.eye(n) - A, Bw)
+        G = Cz @ np.linalg.solve(1j * w * np.eye(n) - A, Bw)
         _, s, Vh = np.linalg.svd(G)
         if s[0] > best[0]:
             best = (float(s[0]), float(w), Vh[0].conj())
     _, w_pk, v = best
     amp, ph = np.abs(v), np.angle(v)
+    N = d.graph.n_followers
 
     def w_ext(t: float) -> np.ndarray:
-        return amp * np.cos(w_pk * t + ph)
+        return (amp * np.cos(w_pk * t + ph)).reshape(N, -1)
 
-    leaders = np.zeros((d.graph.n_leaders, 3))
-    tr = simulate(d, leaders, np.zeros((d.graph.n_followers, 3)),
+    leaders = np.zeros((d.graph.n_leaders, 3))  # the target is the origin: delta is the state
+    tr = simulate(d, leaders, np.zeros((N, 3)),
                   SimSettings(t_final=t_final, dt=dt, control_dt=dt, sample_dt=dt, dynamics="lti", worst_case=False),
-                  _params(), w_ext=lambda t: w_ext(t).reshape(d.graph.n_followers, -1))
+                  _params(), w_ext=w_ext)
     half = tr.t >= t_final / 2
-    xi = tr.xi[half].reshape(half.sum(), -1) / np.sqrt(np.linalg.norm(d.plant.C.T @ d.plant.C, 2))
-    ww = tr.w[half].reshape(half.sum(), -1)
-    return float(np.sqrt(np.sum(xi**2) / np.sum(ww**2))), w_pk
+    if output == "xi":
+        z = tr.xi[half] / np.sqrt(np.linalg.norm(d.plant.C.T @ d.plant.C, 2))
+        energy = float(np.sum(z**2))
+    else:
+        energy = 0.0
+        for f in d.followers:
+            i = f.index
+            x, u = tr.state[half, i], tr.u[half, i]
+            energy += float(np.einsum("ka,ab,kb->", x, d.Q[i], x) + np.einsum("ka,ab,kb->", u, d.R[i], u) / (f.c * f.lam))
+    return float(np.sqrt(energy / np.sum(tr.w[half] ** 2))), w_pk
 
 
 def _params():
@@ -140,7 +151,8 @@ def row_l2() -> Row:
     s = _summary()
     d = load_scenario(SCENARIO).design_domain()
     measured, w_pk = simulated_l2_gain(d)
-    g = s["global_l2_gain"]
+    measured_cost, w_cost = simulated_l2_gain(d, output="cost")
+    g, g_cost = s["global_l2_gain"], s["global_l2_gain_cost"]
     wc = s["worst_case"]["l2_gain"]
     ok = g is not None and g <= s["gamma"]
     return Row("(5.12): L2 gain from the disturbances to the containment errors xi bounded by gamma (Definition 5, "
@@ -148,9 +160,13 @@ def row_l2() -> Row:
                f"int xi'xi / ||C'C|| <= gamma^2 int w'w + beta, gamma = {s['gamma']:g}",
                f"all followers: {g:.4g} (Hamiltonian check {s['global_l2_gain_check']:.4g}; simulated {measured:.4g} at "
                f"{w_pk:.3g} rad/s); with w_1 = -N_1 xi_1 closed: {wc:.4g}; per follower w -> xi: "
-               + ", ".join(f"{c['l2_gain_xi']:.3g}" for c in s["local"]),
-               "the game bounds the cost output (Q_i, R_i) by gamma (Theorem 11 row), not xi = -lambda_i C delta: "
-               "with Q = 0.1 on positions, lambda_1 = 3 the xi gain is larger (seed-notes C5)",
+               + ", ".join(f"{c['l2_gain_xi']:.3g}" for c in s["local"])
+               + "; to the games' cost outputs: per follower "
+               + ", ".join(f"{c['l2_gain_cost']:.3g}" for c in s["local"])
+               + f", all followers {g_cost:.4g} (simulated {measured_cost:.4g} at {w_cost:.3g} rad/s)",
+               "each game bounds its own cost output (Q_i, R_i) by gamma, not xi = -lambda_i C delta (Q = 0.1 on "
+               "positions, lambda_1 = 3), and not the group's: the games ignore what reaches a follower through its "
+               "neighbours (seed-notes C5)",
                verdict(ok), equation="(5.12), Theorem 11", scenario=SCENARIO)
 
 
