@@ -3,6 +3,7 @@
 
 ``uavgames run SCENARIO [--out DIR] [--set key=value ...] [--json]`` (any kind),
 ``uavgames scenarios``, ``uavgames reproduce [--only NAME] [--out DIR] [--json]``, and
+``uavgames fly SCENARIO`` / ``uavgames vehicle`` (the flight stack, :mod:`uavgames.flight`),
 ``uavgames <kind> ...`` for each kind's own verbs (``uavgames formation analyze``,
 ``uavgames hinf design``); ``uavgames analyze SCENARIO`` runs the analysis of the scenario's kind
 (``formation``: delay-stability certificates; ``containment``: graph facts, gains, global certificate).
@@ -27,6 +28,7 @@ from uavgames.core.registry import KINDS, all_kinds, builtin_names, get_kind, lo
 from uavgames.core.runner import run_to_folder
 from uavgames.core.verdict import HOLDS
 from uavgames.errors import ScenarioError
+from uavgames.flight import cli as flight_cli
 from uavgames.reproduce import run_rows, write_report_dir
 
 app = typer.Typer(add_completion=False, no_args_is_help=True,
@@ -59,6 +61,11 @@ def analyze(
         emit_json(out)
     else:
         print_mapping(f"{out['scenario']}: {scn.kind} analysis", out, skip=("scenario",))
+
+
+app.command("fly")(flight_cli.fly)
+app.command("vehicle", context_settings={"allow_extra_args": True, "ignore_unknown_options": True,
+                                         "help_option_names": []})(flight_cli.vehicle)
 
 
 def _fmt(v) -> str:

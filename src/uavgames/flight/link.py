@@ -43,7 +43,9 @@ def parse_datagram(data: bytes) -> list | None:
         msgs = parser.parse_buffer(bytes(data)) or []
     except Exception:  # noqa: BLE001 - pymavlink raises assorted errors on hostile input: reject, never crash
         return None
-    if not msgs or any(m.get_type() == "BAD_DATA" for m in msgs) or parser.buf_len() != 0:
+    # an id the dialect does not know comes back as UNKNOWN_nn with its CRC unchecked: reject it too
+    if not msgs or any(m.get_type() == "BAD_DATA" or m.get_type().startswith("UNKNOWN_") for m in msgs) \
+            or parser.buf_len() != 0:
         return None
     return msgs
 
