@@ -160,3 +160,19 @@ def test_lyapunov_derivatives_of_5_54():
         np.testing.assert_allclose(A_u.T @ P + P @ A_u, -(S + Q + W), atol=1e-10 * scale)
         np.testing.assert_allclose(A_w.T @ P + P @ A_w, -(S + Q - W), atol=1e-10 * scale)
         assert np.linalg.eigvalsh(S - W).min() >= -1e-10 * scale  # (5.47) makes the worst-case V' <= -d'Q d
+
+
+def test_local_worst_case_forms():
+    """Theorem 11's w = -N_i xi_i is lambda_i times (5.21): harmless at lambda = 3, unstable at lambda = 5."""
+    from uavgames.containment.graphs import ContainmentGraph
+
+    seed = {c.index: c for c in local_checks(_seed_design())}
+    assert all(c.max_real_eig_worst_case_seed < 0 for c in seed.values())
+    g = ContainmentGraph(np.array([[0, 0, 0, 0], [0, 0, 0, 0], [1, 1, 0, 0], [0, 1, 1, 0]], float),
+                         np.array([[1, 2, 1, 1], [2, 1, 1, 0.5], [0, 0, 0, 0], [0, 0, 0, 0]], float))
+    d = design(_plant(), g, Q, R, GAMMA, 1.0 / g.node_lambdas())
+    checks = local_checks(d)
+    assert d.followers[0].lam == 5.0
+    assert checks[0].max_real_eig_worst_case < 0 < checks[0].max_real_eig_worst_case_seed
+    # the whole group agrees with the local picture
+    assert global_loop(d, worst_case=True).max_real_eig > 0 > global_loop(d, worst_case=True, form="game").max_real_eig

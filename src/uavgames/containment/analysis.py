@@ -51,7 +51,7 @@ def design_summary(d: ContainmentDesign) -> dict:
         "N": [f.N.tolist() for f in d.followers],
         "global_max_real_eig": plus.max_real_eig,
         "global_l2_gain": _finite(plus.l2_gain),
-        "global_l2_gain_check": _finite(plus.l2_gain_check),
+        "global_l2_gain_check": _finite(plus.l2_gain_check),  # null when not run (large groups)
         "global_l2_gain_cost": _finite(plus.l2_gain_cost),
         "theorem10_psd": d.theorem10_psd,
         "theorem10_min_eig": [f.theorem10_min_eig for f in d.followers],

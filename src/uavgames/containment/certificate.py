@@ -42,7 +42,7 @@ class GlobalLoop:
     C_xi: FloatArray  #: ``-(H (x) C) / ||C'C||^1/2``
     eigenvalues: NDArray[np.complex128]
     l2_gain: float  #: ``w -> xi / ||C'C||^1/2``; inf when not Hurwitz
-    l2_gain_check: float  #: Hamiltonian bisection (independent of slycot)
+    l2_gain_check: float  #: Hamiltonian bisection (independent of slycot); NaN when not run
     C_cost: FloatArray  #: every follower's cost output (5.17), ``|z_i|^2 = d_i'Q_i d_i + u_i'R_i u_i / (c_i lambda_i)``
     l2_gain_cost: float  #: ``w -> z`` of all followers together (each local game bounds its own by gamma)
 
@@ -87,7 +87,13 @@ def worst_case_gains(d: ContainmentDesign, form: str) -> tuple[FloatArray, Float
     return S, Gx
 
 
-def global_loop(d: ContainmentDesign, *, sign: int = +1, worst_case: bool = False, form: str = "seed") -> GlobalLoop:
+#: up to this many states the L2 gain is cross-checked by Hamiltonian bisection (one 2n x 2n eigenvalue
+#: problem per bisection step: 135 s at 600 states on 2 cores)
+CHECK_MAX_STATES = 200
+
+
+def global_loop(d: ContainmentDesign, *, sign: int = +1, worst_case: bool = False, form: str = "seed",
+                check: bool | None = None) -> GlobalLoop:
     """Closed loop of all followers (module doc).  ``worst_case`` closes the worst-case disturbance of
     ``form`` on the well-informed followers (:func:`worst_case_gains`)."""
     p, g = d.plant, d.graph
@@ -101,8 +107,10 @@ def global_loop(d: ContainmentDesign, *, sign: int = +1, worst_case: bool = Fals
     Cxi = -HC / np.sqrt(np.linalg.norm(p.C.T @ p.C, 2))
     eig = np.linalg.eigvals(A)
     Cz = cost_output(d)
-    return GlobalLoop(A, Bw, Cxi, eig[np.argsort(-eig.real)], l2_gain(A, Bw, Cxi), l2_gain_hamiltonian(A, Bw, Cxi),
-                      Cz, l2_gain(A, Bw, Cz))
+    if check is None:
+        check = A.shape[0] <= CHECK_MAX_STATES
+    return GlobalLoop(A, Bw, Cxi, eig[np.argsort(-eig.real)], l2_gain(A, Bw, Cxi),
+                      l2_gain_hamiltonian(A, Bw, Cxi) if check else float("nan"), Cz, l2_gain(A, Bw, Cz))
 
 
 def cost_output(d: ContainmentDesign) -> FloatArray:
@@ -130,12 +138,14 @@ class LocalCheck:
     index: int
     max_real_eig: float  #: of ``A - c_i lambda_i B K_i C``
     max_real_eig_worst_case: float  #: with ``w = gamma^-2 D'P_i delta`` (5.21)
+    max_real_eig_worst_case_seed: float  #: with Theorem 11's ``w = -N_i xi_i = lambda_i gamma^-2 D'P_i delta`` (C7)
     l2_gain_cost: float  #: w -> z with ``||z||^2 = d'Q_i d + u'R_i u / (c_i lambda_i)`` (the cost (5.17)); <= gamma
     l2_gain_xi: float  #: w -> ``xi = -lambda_i C delta`` / ||C'C||^1/2 (the left side of (5.12))
 
     def to_dict(self) -> dict:
         return {"follower": self.index + 1, "max_real_eig": self.max_real_eig,
-                "max_real_eig_worst_case": self.max_real_eig_worst_case, "l2_gain_cost": self.l2_gain_cost,
+                "max_real_eig_worst_case": self.max_real_eig_worst_case,
+                "max_real_eig_worst_case_seed": self.max_real_eig_worst_case_seed, "l2_gain_cost": self.l2_gain_cost,
                 "l2_gain_xi": self.l2_gain_xi}
 
 
@@ -147,10 +157,12 @@ def local_checks(d: ContainmentDesign) -> list[LocalCheck]:
         Kx = cl * f.K @ p.C  # u = -Kx delta
         A_cl = p.A - p.B @ Kx
         A_wc = A_cl + p.D @ (p.D.T @ f.P) / d.gamma**2
+        A_seed = A_cl + f.lam * p.D @ f.N @ p.C  # w = -N xi with xi = -lambda C delta
         Cz = performance_output(d.Q[f.index], d.R[f.index] / cl, Kx)
         Cxi = f.lam * p.C / np.sqrt(np.linalg.norm(p.C.T @ p.C, 2))
         out.append(LocalCheck(f.index, float(np.max(np.linalg.eigvals(A_cl).real)),
-                              float(np.max(np.linalg.eigvals(A_wc).real)), l2_gain(A_cl, p.D, Cz),
+                              float(np.max(np.linalg.eigvals(A_wc).real)), float(np.max(np.linalg.eigvals(A_seed).real)),
+                              l2_gain(A_cl, p.D, Cz),
                               l2_gain(A_cl, p.D, Cxi)))
     return out
 

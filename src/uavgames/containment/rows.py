@@ -131,15 +131,17 @@ def row_theorem11() -> Row:
     printed = _summary()
     s = design_summary(load_scenario(SCENARIO, [f"gains.c=[{1 / 3!r}, 1.5, 3.0, 3.0]"]).design_domain())
     loc = s["local"]
-    ok = s["sufficient_condition"] and all(c["max_real_eig"] < 0 and c["max_real_eig_worst_case"] < 0 for c in loc) \
+    ok = s["sufficient_condition"] and all(c["max_real_eig"] < 0 and c["max_real_eig_worst_case"] < 0
+                                           and c["max_real_eig_worst_case_seed"] < 0 for c in loc) \
         and all(c["l2_gain_cost"] <= s["gamma"] for c in loc)
     return Row("Theorem 11: (5.50) and c_i lambda_i >= 1 => each follower's loop (5.14) stable, with and without "
                "the worst-case disturbance, and L2-gain bounded by gamma (c_1 = 1/3)",
                "B R^-1 B' >= 2 gamma^-2 D D', c_i = 1 / lambda_i (relaxed to >=)",
                f"(5.50) holds: {s['sufficient_condition']}; c_i lambda_i = "
                + ", ".join(f"{v:.3g}" for v in s["c_lambda"]) + "; max Re eig "
-               + f"{max(c['max_real_eig'] for c in loc):.4g} / worst case "
-               + f"{max(c['max_real_eig_worst_case'] for c in loc):.4g}; L2 gain w -> cost output "
+               + f"{max(c['max_real_eig'] for c in loc):.4g} / worst case (5.21) "
+               + f"{max(c['max_real_eig_worst_case'] for c in loc):.4g} / w = -N xi "
+               + f"{max(c['max_real_eig_worst_case_seed'] for c in loc):.4g}; L2 gain w -> cost output "
                + ", ".join(f"{c['l2_gain_cost']:.3f}" for c in loc) + f" (gamma {s['gamma']:g}); with the printed "
                + f"c_1 = 0.333: c_1 lambda_1 = {printed['c_lambda'][0]:.3f}, (5.50) holds: "
                + f"{printed['sufficient_condition']}",

@@ -55,7 +55,7 @@ def hover_plant_matrices(mass: float, g: float) -> tuple[FloatArray, FloatArray]
 @dataclass(frozen=True)
 class SimSettings:
     t_final: float = 30.0
-    dt: float = 0.001  #: integration step [s]
+    dt: float = 0.002  #: integration step [s] (the scenario default)
     control_dt: float = 0.002  #: outer and inner loop period [s] (500 Hz, as the chapter-2 flights)
     sample_dt: float = 0.02  #: stored samples [s]
     dynamics: str = "nonlinear"  #: ``nonlinear`` or ``lti``
