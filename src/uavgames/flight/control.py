@@ -29,18 +29,22 @@ MAX_TILT = np.radians(30.0)
 class PoseEstimator:
     """Latest motion-capture pose of one vehicle and a velocity from filtered differences.
 
-    ``tau`` is the time constant of the first-order filter on ``(p_k - p_{k-1}) / dt`` [s].
+    ``tau`` is the time constant of the first-order filter on ``(p_k - p_{k-1}) / dt`` [s], with
+    ``dt`` from the poses' own time stamps; :meth:`age` is measured on the receiver's clock (the
+    time of the last pose's arrival), so the two processes' clocks never need to agree.
     """
 
     def __init__(self, tau: float = 0.02) -> None:
         self.tau = tau
         self.t: float | None = None
+        self.t_rx: float | None = None
         self.pos = np.zeros(3)
         self.vel = np.zeros(3)
-        self.euler = np.zeros(3)
+        self.quat = np.array([1.0, 0.0, 0.0, 0.0])
         self.count = 0
 
-    def update(self, t: float, pos: np.ndarray, quat_wxyz: np.ndarray) -> None:
+    def update(self, t: float, pos: np.ndarray, quat_wxyz: np.ndarray, t_rx: float | None = None) -> None:
+        """A pose stamped ``t`` (the sender's clock), received at ``t_rx`` (ours; default ``t``)."""
         pos = np.asarray(pos, float)
         if self.t is not None:
             dt = t - self.t
@@ -49,11 +53,18 @@ class PoseEstimator:
             a = dt / (self.tau + dt)
             self.vel = (1 - a) * self.vel + a * (pos - self.pos) / dt
         self.t, self.pos = t, pos
-        self.euler = quat_to_euler(np.asarray(quat_wxyz, float))
+        self.t_rx = t if t_rx is None else t_rx
+        self.quat = np.asarray(quat_wxyz, float)
         self.count += 1
 
-    def age(self, t: float) -> float:
-        return float("inf") if self.t is None else t - self.t
+    @property
+    def euler(self) -> np.ndarray:
+        """ZYX Euler angles of the last pose (computed on demand: poses arrive at 100 Hz per vehicle)."""
+        return quat_to_euler(self.quat)
+
+    def age(self, t_now: float) -> float:
+        """Time since the last pose arrived, on the receiver's clock (inf before the first)."""
+        return float("inf") if self.t_rx is None else t_now - self.t_rx
 
 
 def setpoint(force: np.ndarray, yaw: float, mass: float, g: float) -> tuple[np.ndarray, float, np.ndarray]:

@@ -1,0 +1,175 @@
+"""End to end: the master (``uavgames fly``) and one virtual vehicle per agent, each a separate process,
+over loopback UDP.  The directed formation (2.59) flies take-off, hover, circle tracking and SafeLand;
+flight time runs ``TIME_SCALE`` times wall time so a test takes seconds, not minutes.
+
+Bounds are measured, not tuned: at 0 % loss the followers' formation rms error along the path is
+measured below; FORMATION_RMS_BOUND leaves room for a loaded 2-core machine.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from uavgames.flight.link import MavSocket, mavlink
+from uavgames.io.mcaplog import iter_recovered
+
+TIME_SCALE = 1.5
+PATH_S = 14.0  #: the circle starts ramping 10 s after take-off; the path ends 14 s after it
+#: [m], followers' rms formation error along TRACK_PATH (measured at TIME_SCALE 1.5 on 2 cores: 0.07-0.15 /
+#: 0.16-0.42 / 0.33-0.56 m for followers 1 / 2 / 3 from 0 % to 30 % loss with 50 ms jitter)
+FORMATION_RMS_BOUND = 0.4
+FORMATION_RMS_BOUND_HEAVY = 0.8
+EXPECTED = ["TAKEOFF", "HOVER", "TRACK_PATH", "SAFE_LAND", "IDLE"]
+
+
+def _args(tmp_path: Path, *extra: str) -> list[str]:
+    return [sys.executable, "-m", "uavgames.cli", "fly", "formation-directed", "--json", "--quiet",
+            "--out", str(tmp_path), "--time-scale", str(TIME_SCALE), "--set", f"sim.t_final={PATH_S}", *extra]
+
+
+def _fly(tmp_path: Path, *extra: str, timeout: float = 120.0) -> dict:
+    res = subprocess.run(_args(tmp_path, *extra), capture_output=True, text=True, timeout=timeout, check=False)
+    assert res.returncode == 0, (res.returncode, res.stdout[-2000:], res.stderr[-2000:])
+    return json.loads(res.stdout)
+
+
+def _check_nominal(out: dict, bound: float = FORMATION_RMS_BOUND) -> None:
+    assert out["exit_reason"] == "landed"
+    for v in out["vehicles"]:
+        assert v["final_state"] == "IDLE", v
+        assert [tr["to"] for tr in v["timeline"]] == EXPECTED, v["timeline"]
+        assert v["failsafes"] == [], v["failsafes"]
+        track = next(tr["t_s"] for tr in v["timeline"] if tr["to"] == "TRACK_PATH")
+        start = next(tr["t_s"] for tr in v["timeline"] if tr["to"] == "TAKEOFF")
+        assert track - start == pytest.approx(10.0, abs=0.05)  # TRACK_PATH 10 s after take-off
+        link = v["link"]
+        assert link["setpoints_sent"] > 1000 and link["mocap_received"] > 500 and link["telemetry_received"] > 100
+    followers = out["vehicles"][1:]
+    assert all(v["formation_rms_error_m"] < bound for v in followers), \
+        [v["formation_rms_error_m"] for v in followers]
+
+
+@pytest.mark.parametrize("loss", [0.0, 0.1])
+def test_directed_formation_flies_and_lands(tmp_path, loss):
+    out = _fly(tmp_path, "--loss", str(loss), "--seed", "1")
+    _check_nominal(out)
+    for v in out["vehicles"]:
+        link = v["link"]
+        if loss == 0:
+            assert link["setpoints_lost"] == 0 and link["vehicle_rx_rejected"] == 0
+        else:
+            lost = link["setpoints_lost"] / link["setpoints_sent"]
+            assert 0.05 < lost < 0.15, link  # the relay's Bernoulli 10 %
+            assert link["relay_command"]["down"]["dropped"] > 0
+    assert Path(out["log"]).exists()
+    topics = {ch.topic for _, ch, _ in iter_recovered(out["log"])}
+    assert {"/fsm/transition", "/link/stats", "/run/summary"} <= topics
+
+
+def test_heavy_loss_and_jitter_without_false_failsafe(tmp_path):
+    out = _fly(tmp_path, "--loss", "0.3", "--jitter-ms", "50", "--seed", "2")
+    _check_nominal(out, FORMATION_RMS_BOUND_HEAVY)
+
+
+def _gcs_flight(tmp_path, gcs: MavSocket):
+    return subprocess.Popen(_args(tmp_path, "--gcs", f"udpout:127.0.0.1:{gcs.address[1]}"),
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def test_ground_station_gets_telemetry_and_lands_one_vehicle(tmp_path):
+    gcs = MavSocket(system_id=250)
+    proc = _gcs_flight(tmp_path, gcs)
+    try:
+        seen: dict[int, set] = {}
+        master = None
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline and not (len(seen) == 4 and all(
+                {"HEARTBEAT", "ATTITUDE", "LOCAL_POSITION_NED"} <= s for s in seen.values())):
+            gcs.wait(0.2)
+            for msg, addr in gcs.receive():
+                if msg.get_srcSystem() == 255:
+                    master = addr
+                else:
+                    seen.setdefault(msg.get_srcSystem(), set()).add(msg.get_type())
+        assert sorted(seen) == [1, 2, 3, 4] and master is not None, seen
+        time.sleep(12.0 / TIME_SCALE)  # into TRACK_PATH
+        land = mavlink.MAVLink_command_long_message(4, 1, mavlink.MAV_CMD_NAV_LAND, 0, 0, 0, 0, 0, 0, 0, 0)
+        acked = False
+        for _ in range(20):
+            gcs.send(land, master)
+            gcs.wait(0.2)
+            acked = any(m.get_type() == "COMMAND_ACK" and m.command == mavlink.MAV_CMD_NAV_LAND and m.result == 0
+                        for m, _ in gcs.receive())
+            if acked:
+                break
+        assert acked
+        stdout, stderr = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        gcs.close()
+    assert proc.returncode == 0, stderr[-2000:]
+    out = json.loads(stdout)
+    by = {v["system_id"]: v for v in out["vehicles"]}
+    assert any(tr["reason"] == "land command" for tr in by[4]["timeline"])
+    for sid in (1, 2, 3):  # the formation policy: the others hold, then land when the path ends
+        reasons = [tr["reason"] for tr in by[sid]["timeline"]]
+        assert any(r.startswith("hold") for r in reasons) or "hover height reached" in reasons
+        assert by[sid]["final_state"] == "IDLE"
+    assert by[4]["final_state"] == "IDLE"
+
+
+POLL_S = 0.05
+
+
+def _wait_for(path: Path, text: str, timeout: float) -> float:
+    """Poll the log until it has a readable message; returns the wall time it was first seen."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if path.exists() and any(True for _ in iter_recovered(path)):
+            return time.monotonic()
+        time.sleep(POLL_S)
+    raise AssertionError(f"no {text} in {path}")
+
+
+def test_sigint_lands_every_vehicle(tmp_path):
+    proc = subprocess.Popen(_args(tmp_path), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    log = tmp_path / "formation-directed-flight.mcap"
+    _wait_for(log, "messages", 60)
+    time.sleep(6.0 / TIME_SCALE)  # hovering
+    proc.send_signal(signal.SIGINT)
+    stdout, stderr = proc.communicate(timeout=90)
+    assert proc.returncode == 130, stderr[-2000:]
+    out = json.loads(stdout)
+    assert out["exit_reason"] == "interrupted"
+    for v in out["vehicles"]:
+        assert v["final_state"] == "IDLE" and "SAFE_LAND" in [tr["to"] for tr in v["timeline"]]
+
+
+def test_sigkill_leaves_a_log_readable_to_its_last_second(tmp_path):
+    """The master flushes its chunk every 0.5 s of wall time.  Its flight clock at the kill is at most
+    TIME_SCALE * (kill - first seen + 0.5 s flush + poll): the log must reach one second of wall time
+    before that."""
+    from uavgames.flight.log import FLUSH_PERIOD_S
+
+    proc = subprocess.Popen(_args(tmp_path), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    log = tmp_path / "formation-directed-flight.mcap"
+    first_seen = _wait_for(log, "messages", 60)
+    time.sleep(5.0 / TIME_SCALE)
+    killed = time.monotonic()
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait(timeout=10)
+    msgs = list(iter_recovered(log))
+    assert msgs, "nothing readable"
+    last = max(m.log_time for _, _, m in msgs) * 1e-9
+    t_kill_max = TIME_SCALE * (killed - first_seen + FLUSH_PERIOD_S + POLL_S)
+    assert last >= t_kill_max - TIME_SCALE * 1.0, (last, t_kill_max)
+    assert {"/fsm/transition", "/link/stats"} <= {ch.topic for _, ch, _ in msgs}
