@@ -173,3 +173,50 @@ def test_sigkill_leaves_a_log_readable_to_its_last_second(tmp_path):
     t_kill_max = TIME_SCALE * (killed - first_seen + FLUSH_PERIOD_S + POLL_S)
     assert last >= t_kill_max - TIME_SCALE * 1.0, (last, t_kill_max)
     assert {"/fsm/transition", "/link/stats"} <= {ch.topic for _, ch, _ in msgs}
+
+
+def _vehicle_pid(master_pid: int, system_id: int, timeout: float = 30.0) -> int:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        for d in Path("/proc").iterdir():
+            if not d.name.isdigit():
+                continue
+            try:
+                stat = (d / "stat").read_text()
+                cmd = (d / "cmdline").read_bytes().split(b"\0")
+            except OSError:
+                continue
+            ppid = int(stat.rsplit(")", 1)[1].split()[1])
+            if ppid == master_pid and b"uavgames.flight.vehicle" in cmd and \
+                    cmd[cmd.index(b"--system-id") + 1] == str(system_id).encode():
+                return int(d.name)
+        time.sleep(0.1)
+    raise AssertionError(f"no vehicle {system_id} under the master {master_pid}")
+
+
+def test_a_vehicle_lost_mid_flight_lands_and_the_others_hold(tmp_path):
+    """Freeze vehicle 3 (SIGSTOP) in the air: its motion capture goes silent, the master's failsafe sends
+    it to SAFE_LAND (the vehicle lands itself once it runs again) and the others hold, then land."""
+    proc = subprocess.Popen(_args(tmp_path), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        pid = _vehicle_pid(proc.pid, 3)
+        _wait_for(tmp_path / "formation-directed-flight.mcap", "messages", 60)
+        time.sleep(7.0 / TIME_SCALE)  # hovering
+        os.kill(pid, signal.SIGSTOP)
+        time.sleep(1.5 / TIME_SCALE)
+        os.kill(pid, signal.SIGCONT)
+        stdout, stderr = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 0, stderr[-2000:]
+    out = json.loads(stdout)
+    by = {v["system_id"]: v for v in out["vehicles"]}
+    lost = by[3]
+    assert [f["event"] for f in lost["failsafes"]] == ["mocap_silent"]
+    assert any(tr["reason"].startswith("failsafe") and tr["to"] == "SAFE_LAND" for tr in lost["timeline"])
+    assert lost["final_state"] == "IDLE"
+    for sid in (1, 2, 4):
+        v = by[sid]
+        assert v["failsafes"] == [] and v["final_state"] == "IDLE", v
+        assert "path finished (held)" in [tr["reason"] for tr in v["timeline"]], v["timeline"]

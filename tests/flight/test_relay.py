@@ -65,7 +65,8 @@ def _pump(master, vehicle, relay, n=N, chunk=100, budget_s=2.5, base=0):
     d = relay.down
     while time.monotonic() < deadline:
         expected = d.received - d.dropped - d.overflow + d.duplicated - d.send_errors  # final once all received
-        if d.received == base + n and relay.pending == 0 and vehicle.stats.received + vehicle.stats.rejected >= expected:
+        got = vehicle.stats.received + vehicle.stats.rejected
+        if d.received == base + n and relay.pending == 0 and got >= expected:
             break
         vehicle.wait(0.005)
         drain()

@@ -181,7 +181,9 @@ class _Master:
                     "--time-scale", repr(self.opts.time_scale), "--seed", str(self.opts.seed * 100 + sid),
                     "--mocap-noise", repr(self.opts.mocap_noise), "--mass", repr(self.b.params.mass),
                     "--telemetry-rate", repr(TELEMETRY_HZ)]
-            proc = subprocess.Popen(args, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+            err_path = self.opts.out_dir / f"vehicle{sid}.log"  # never a pipe: a full pipe would stall the vehicle
+            with open(err_path, "wb") as err:
+                proc = subprocess.Popen(args, stdin=subprocess.DEVNULL, stdout=err, stderr=err)
             v = _Vehicle(name, sid, addr, VehicleFsm(self.fsm_cfg), proc=proc, relays=relays)
             self.vehicles.append(v)
             self.by_id[sid] = v
@@ -192,7 +194,8 @@ class _Master:
         while not all(v.heard and v.est.count > 0 for v in self.vehicles):
             for v in self.vehicles:
                 if v.proc is not None and v.proc.poll() is not None:
-                    err = v.proc.stderr.read().decode(errors="replace").strip().splitlines()[-1:] if v.proc.stderr else []
+                    err_path = self.opts.out_dir / f"vehicle{v.system_id}.log"
+                    err = err_path.read_text(errors="replace").strip().splitlines()[-1:] if err_path.exists() else []
                     raise OutputError(f"vehicle {v.name} (system {v.system_id}) exited at start-up with code "
                                       f"{v.proc.returncode}: {' '.join(err)}")
                 self.sock.send(hb, v.addr)
