@@ -67,20 +67,21 @@ class PoseEstimator:
         return float("inf") if self.t_rx is None else t_now - self.t_rx
 
 
-def setpoint(force: np.ndarray, yaw: float, mass: float, g: float) -> tuple[np.ndarray, float, np.ndarray]:
-    """Desired force (z-up, N) -> (NED quaternion [w, x, y, z], normalised thrust, z-up Euler set point).
+def setpoint(force: np.ndarray, yaw: float, mass: float, g: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Desired forces (..., 3) (z-up, N) -> (NED quaternions [w, x, y, z] (..., 4), normalised thrusts (...),
+    z-up Euler set points (..., 3)), all vehicles at once.
 
     The vertical force is kept at or above 0.2 m g and the tilt at or below :data:`MAX_TILT` (the
     horizontal part is scaled down), so (2.10)-(2.12) always have a solution."""
     f = np.array(force, float)
-    f[2] = max(f[2], 0.2 * mass * g)
-    horiz = np.hypot(f[0], f[1])
-    lim = f[2] * np.tan(MAX_TILT)
-    if horiz > lim:
-        f[:2] *= lim / horiz
+    f[..., 2] = np.maximum(f[..., 2], 0.2 * mass * g)
+    horiz = np.hypot(f[..., 0], f[..., 1])
+    lim = f[..., 2] * np.tan(MAX_TILT)
+    scale = np.where(horiz > lim, lim / np.maximum(horiz, 1e-300), 1.0)
+    f[..., :2] *= scale[..., None]
     eta, mu, _ = desired_attitude(f, yaw, _Params(mass, g))
     q = quat_to_ned(euler_to_quat(eta))
-    return q, float(np.clip(mu / (THRUST_MAX_FACTOR * mass * g), 0.0, 1.0)), eta
+    return q, np.clip(mu / (THRUST_MAX_FACTOR * mass * g), 0.0, 1.0), eta
 
 
 @dataclass(frozen=True)

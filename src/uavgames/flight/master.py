@@ -281,6 +281,7 @@ class _Master:
             tau = t - min(v.fsm.t_takeoff for v, tr in zip(self.vehicles, tracking) if tr)
             forces, targets = self.ctl.formation(tau, pos, vel)
         m, g = self.b.params.mass, self.b.params.g
+        active, fs = [], []
         for i, v in enumerate(self.vehicles):
             s = v.fsm.state
             if s is FlightState.TRACK_PATH:
@@ -293,13 +294,20 @@ class _Master:
                 f = self.ctl.track(pos[i], vel[i], *self._reference(t, v, i))
             else:
                 continue
-            q, thrust, eta = setpoint(f, self.ctl.yaw, m, g)
-            msg = mavlink.MAVLink_set_attitude_target_message(int(t * 1000) & 0xFFFFFFFF, v.system_id, 1, 0b0000_0111,
-                                                              [float(x) for x in q], 0.0, 0.0, 0.0, thrust)
+            active.append(v)
+            fs.append(f)
+        if not active:
+            return
+        q, thrust, eta = setpoint(np.array(fs), self.ctl.yaw, m, g)  # every vehicle in one call
+        stamp = int(t * 1000) & 0xFFFFFFFF
+        for j, v in enumerate(active):
+            msg = mavlink.MAVLink_set_attitude_target_message(stamp, v.system_id, 1, 0b0000_0111, q[j].tolist(),
+                                                              0.0, 0.0, 0.0, float(thrust[j]))
             self.sock.send(msg, v.addr)
             v.sent += 1
-            if self.log is not None and v.sent % 10 == 0:
-                self.log.setpoint(v.name, t, {"state": s.value, "euler_des": eta.tolist(), "thrust": thrust})
+            if v.sent % 10 == 0:
+                self.log.setpoint(v.name, t, {"state": v.fsm.state.value, "euler_des": eta[j].tolist(),
+                                              "thrust": float(thrust[j])})
 
     def _commands(self, t: float, v: _Vehicle) -> None:
         """What the state asks the vehicle to do, repeated (at most 5 Hz) until its HEARTBEAT agrees."""
