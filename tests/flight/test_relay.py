@@ -65,8 +65,8 @@ def _pump(master, vehicle, relay, n=N, chunk=100, budget_s=2.5, base=0):
     d = relay.down
     while time.monotonic() < deadline:
         expected = d.received - d.dropped - d.overflow + d.duplicated - d.send_errors  # final once all received
-        got = vehicle.stats.received + vehicle.stats.rejected
-        if d.received == base + n and relay.pending == 0 and got >= expected:
+        arrived = vehicle.stats.received + vehicle.stats.rejected
+        if d.received == base + n and relay.pending == 0 and arrived >= expected:
             break
         vehicle.wait(0.005)
         drain()
