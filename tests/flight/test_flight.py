@@ -220,3 +220,67 @@ def test_a_vehicle_lost_mid_flight_lands_and_the_others_hold(tmp_path):
         v = by[sid]
         assert v["failsafes"] == [] and v["final_state"] == "IDLE", v
         assert "path finished (held)" in [tr["reason"] for tr in v["timeline"]], v["timeline"]
+
+
+def _fuzz_datagrams(n: int, seed: int) -> list[bytes]:
+    """Random bytes and MAVLink frames with a broken CRC (none can parse)."""
+    import random
+
+    rng = random.Random(seed)
+    hb = MavSocket(system_id=9)
+    frame = hb.pack(mavlink.MAVLink_heartbeat_message(2, 0, 0, 0, 4, 3))
+    hb.close()
+    out = []
+    for i in range(n):
+        if i % 2:
+            out.append(bytes(rng.getrandbits(8) for _ in range(rng.randint(0, 64))))
+        else:
+            b = bytearray(frame)
+            b[-1] ^= 1 + rng.randrange(255)  # the CRC
+            out.append(bytes(b))
+    return out
+
+
+def test_connect_to_running_vehicles_and_fuzz_the_master(tmp_path):
+    """``--connect`` flies vehicles the master did not start (as it would real ones), and 100,000 hostile
+    datagrams on its motion-capture port are rejected and counted while it flies (the CPU they cost shows
+    in the formation error: follower 3's rms grew from 0.33 to 0.51 m in one measured run)."""
+    from uavgames.flight.master import FlyOptions  # noqa: F401 - the option exists
+
+    import socket
+
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 0))
+        mocap_port = s.getsockname()[1]
+    ports, vehicles = [], []
+    hover_x = [0.0, 1.5, 3.0, 4.5]
+    try:
+        for sid, x in enumerate(hover_x, start=1):
+            with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+                s.bind(("127.0.0.1", 0))
+                ports.append(s.getsockname()[1])
+            vehicles.append(subprocess.Popen(
+                [sys.executable, "-m", "uavgames.flight.vehicle", "--system-id", str(sid), "--port", str(ports[-1]),
+                 "--mocap-to", f"127.0.0.1:{mocap_port}", "--start", str(x), "0", "0", "--time-scale", str(TIME_SCALE),
+                 "--telemetry-rate", "10"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
+        args = _args(tmp_path, "--mocap-port", str(mocap_port))
+        for p in ports:
+            args += ["--connect", f"127.0.0.1:{p}"]
+        master = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        _wait_for(tmp_path / "formation-directed-flight.mcap", "messages", 60)
+        blaster = MavSocket(system_id=7)
+        junk = _fuzz_datagrams(100_000, 5)
+        for start in range(0, len(junk), 500):
+            for d in junk[start:start + 500]:
+                blaster.send_bytes(d, ("127.0.0.1", mocap_port))
+            time.sleep(0.025)  # pace (20,000 per second): the master drains its socket every tick
+        blaster.close()
+        stdout, stderr = master.communicate(timeout=120)
+        assert master.returncode == 0, stderr[-2000:]
+    finally:
+        for p in vehicles:
+            p.terminate()
+            p.wait(timeout=10)
+    out = json.loads(stdout)
+    _check_nominal(out, FORMATION_RMS_BOUND_HEAVY)  # parsing 20,000 junk datagrams a second costs the master CPU
+    assert out["master_sockets"]["mocap"]["rejected"] == 100_000

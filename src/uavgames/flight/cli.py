@@ -36,6 +36,9 @@ def fly(
     time_scale: float = typer.Option(1.0, "--time-scale", help="Flight time per wall time (tests fly faster)."),
     mocap_noise: float = typer.Option(0.0, "--mocap-noise", help="Std of motion-capture position noise [m]."),
     seed: int = typer.Option(0, "--seed", help="Seed of the link impairments and the noise."),
+    connect: list[str] = typer.Option([], "--connect", help="A running vehicle's HOST:PORT, once per agent, leader "
+                                      "first (real vehicles); nothing is spawned then."),
+    mocap_port: int = typer.Option(0, "--mocap-port", help="UDP port motion capture streams to (with --connect)."),
     out: Optional[Path] = typer.Option(None, "--out", help="Folder of the flight log (default ./out/<name>)."),
     set_: list[str] = typer.Option([], "--set", help="Override a scenario field: dotted.key=value."),
     as_json: bool = typer.Option(False, "--json", help="Print one JSON object: vehicles, links, FSM timelines."),
@@ -51,6 +54,7 @@ def fly(
             raise ScenarioError(f"`fly` flies formation scenarios; {scn.name!r} is of kind {scn.kind!r}")
         opts = FlyOptions(loss=loss, jitter_ms=jitter_ms, gcs=None if gcs is None else parse_address(gcs, "--gcs"),
                           time_scale=time_scale, mocap_noise=mocap_noise, seed=seed,
+                          connect=tuple(parse_address(a, "--connect") for a in connect), mocap_port=mocap_port,
                           out_dir=out if out is not None else Path("out") / scn.name)
         with progress_bar(f"fly {scn.name}", as_json=as_json, quiet=quiet) as cb:
             report = run_flight(scn, opts, cb)

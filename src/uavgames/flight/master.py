@@ -57,6 +57,10 @@ class FlyOptions:
     track_until: float | None = None  #: default: the formation scenario's sim.t_final
     startup_timeout: float = 20.0  #: wall seconds to wait for every vehicle's first HEARTBEAT
     out_dir: Path = Path("out")
+    #: vehicles already running (real ones, or started by hand): one (host, port) per agent, in the
+    #: scenario's order (leader first); none are spawned then, and motion capture must stream to ``mocap_port``
+    connect: tuple[tuple[str, int], ...] = ()
+    mocap_port: int = 0  #: UDP port of the master's motion-capture socket (0: a free one)
 
     def __post_init__(self) -> None:
         if not 0.0 <= self.loss < 1.0:
@@ -67,6 +71,11 @@ class FlyOptions:
             raise ParameterError(f"--time-scale must be in [0.05, 20]; got {self.time_scale!r}")
         if self.mocap_noise < 0:
             raise ParameterError(f"--mocap-noise must be >= 0; got {self.mocap_noise!r}")
+        if self.connect and (self.loss > 0 or self.jitter_ms > 0 or self.mocap_noise > 0):
+            raise ParameterError("--loss, --jitter-ms and --mocap-noise simulate links and sensors of spawned "
+                                 "vehicles; with --connect the links and the motion capture are real: remove them")
+        if self.connect and not self.mocap_port:
+            raise ParameterError("--connect needs --mocap-port: the port the motion-capture system streams to")
 
 
 @dataclass
@@ -116,10 +125,12 @@ class FlightReport:
     exit_reason: str
     tick: dict
     log: str
+    master_sockets: dict = field(default_factory=dict)  #: LinkStats of the master's own sockets
 
     def to_dict(self) -> dict:
         return {"scenario": self.scenario, "exit_reason": self.exit_reason, "t_end_s": self.t_end_s,
-                "vehicles": [v.to_dict() for v in self.vehicles], "tick": self.tick, "log": self.log}
+                "vehicles": [v.to_dict() for v in self.vehicles], "tick": self.tick, "log": self.log,
+                "master_sockets": self.master_sockets}
 
 
 def _free_port() -> int:
@@ -144,7 +155,8 @@ class _Master:
         self.track_until = float(opts.track_until if opts.track_until is not None else scn.sim.t_final)
         self.fsm_cfg = FsmConfig(hover_height=float(self.hover[:, 2].min()), track_until=self.track_until)
         self.sock = MavSocket(system_id=MASTER_SYSTEM_ID)
-        self.mocap_sock = MavSocket(system_id=MASTER_SYSTEM_ID)
+        self.mocap_sock = MavSocket(("127.0.0.1" if not opts.connect else "0.0.0.0", opts.mocap_port),
+                                    system_id=MASTER_SYSTEM_ID)
         self.gcs_sock = MavSocket(system_id=MASTER_SYSTEM_ID) if opts.gcs else None
         self.stop_requests = 0
         self.vehicles: list[_Vehicle] = []
@@ -163,7 +175,21 @@ class _Master:
         r.start()
         return r
 
+    def connect_vehicles(self) -> None:
+        """Vehicles already running at the given addresses (system id = position in the scenario + 1)."""
+        names = self.b.names
+        if len(self.opts.connect) != len(names):
+            raise ParameterError(f"--connect lists {len(self.opts.connect)} vehicles; scenario {self.scn.name!r} has "
+                                 f"{len(names)} ({', '.join(names)}): give one address per agent, leader first")
+        for i, (name, addr) in enumerate(zip(names, self.opts.connect)):
+            v = _Vehicle(name, i + 1, addr, VehicleFsm(self.fsm_cfg))
+            self.vehicles.append(v)
+            self.by_id[v.system_id] = v
+
     def start_vehicles(self) -> None:
+        if self.opts.connect:
+            self.connect_vehicles()
+            return
         impaired = self.opts.loss > 0 or self.opts.jitter_ms > 0
         for i, name in enumerate(self.b.names):
             sid = i + 1
@@ -434,7 +460,10 @@ class _Master:
             rms = float(np.sqrt(v.err2 / v.n_err)) if (i > 0 and v.n_err) else None
             reports.append(VehicleReport(v.name, v.system_id, v.fsm.state.value, rms,
                                          [tr.to_dict() for tr in v.fsm.timeline], list(v.fsm.failsafes), self._link(v)))
-        rep = FlightReport(self.scn.name, reports, t, exit_reason, tick, str(self.log_path))
+        socks = {"command": self.sock.stats.to_dict(), "mocap": self.mocap_sock.stats.to_dict()}
+        if self.gcs_sock is not None:
+            socks["gcs"] = self.gcs_sock.stats.to_dict()
+        rep = FlightReport(self.scn.name, reports, t, exit_reason, tick, str(self.log_path), socks)
         self.log.close(rep.to_dict(), t)
         return rep
 
