@@ -34,6 +34,7 @@ KINDS: dict[str, str] = {
     "hinf": "uavgames.hinf.kind",
     "pursuit": "uavgames.pursuit.kind",
     "containment": "uavgames.containment.kind",
+    "flight": "uavgames.flight.kind",
 }
 
 #: kind of a scenario file without a ``kind`` key

@@ -165,6 +165,7 @@ class _Master:
         self.computes: list[float] = []
         self.left_formation = False
         self.skipped = 0  #: ticks skipped because the loop was late
+        self.stop = None  #: a StopSignal from the caller (see :func:`fly`)
 
     # ------------------------------------------------------------------ start-up
     def _relay(self, target, seed):
@@ -375,6 +376,8 @@ class _Master:
             prev_wall = wall
             t = k * TICK_S
             self._drain(t)
+            if self.stop is not None and self.stop.is_set() and not self.stop_requests:
+                self.stop_requests = 1
             if self.stop_requests:
                 for v in self.vehicles:
                     if self.stop_requests == 1 and v.fsm.command(t, "land"):
@@ -485,21 +488,27 @@ class _Master:
                 s.close()
 
 
-def fly(scn, opts: FlyOptions, progress=None) -> FlightReport:
-    """Fly a formation scenario on virtual vehicles (module doc); writes ``<out>/<name>-flight.mcap``."""
+def fly(scn, opts: FlyOptions, progress=None, *, stop=None) -> FlightReport:
+    """Fly a formation scenario on virtual vehicles (module doc); writes ``<out>/<name>-flight.mcap``.
+
+    ``stop``: a :class:`~uavgames.sim.guard.StopSignal` that requests the landing (the caller owns the
+    signal handlers then, as :func:`uavgames.core.runner.run_to_folder` does); without it SIGINT /
+    SIGTERM handlers are installed for the flight."""
     from uavgames.core.outputs import inside, safe_stem
 
     m = _Master(scn, opts)
     opts.out_dir.mkdir(parents=True, exist_ok=True)
     m.log_path = inside(opts.out_dir, f"{safe_stem(scn.name)}-flight.mcap")
     m.log = None
+    m.stop = stop
     previous = {}
 
     def on_signal(signum, frame):
         m.stop_requests += 1
 
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        previous[sig] = signal.signal(sig, on_signal)
+    if stop is None:
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            previous[sig] = signal.signal(sig, on_signal)
     try:
         m.start_vehicles()
         m.wait_for_vehicles()
