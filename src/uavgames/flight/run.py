@@ -1,11 +1,13 @@
 """Kind ``flight``: fly -> frozen :class:`FlightRun`; write its log, report and summary.
 
 The master writes its MCAP log while it flies (crash-safe); :func:`run` points it at a private
-temporary folder and :func:`write` moves the finished log into the output folder.
+temporary folder (removed when the process exits) and :func:`write` copies the finished log into the
+output folder.
 """
 
 from __future__ import annotations
 
+import atexit
 import shutil
 import tempfile
 from dataclasses import dataclass
@@ -55,6 +57,7 @@ def _metrics(rep: FlightReport) -> dict:
 
 def run(scn, progress: Progress | None = None, *, stop=None) -> FlightRun:
     tmp = Path(tempfile.mkdtemp(prefix="uavgames-flight-"))
+    atexit.register(shutil.rmtree, tmp, True)  # the log stays readable for every write() of this result
     rep = fly(scn.formation_scenario(), scn.options(tmp), progress, stop=stop)
     reason = FlightExit(rep.exit_reason)
     message = {FlightExit.LANDED: "every vehicle landed", FlightExit.TIME_LIMIT: "time limit with vehicles airborne",
@@ -71,5 +74,4 @@ def write(result: FlightRun, out_dir: Path) -> list[Path]:
     with output_errors(log), atomic_path(log) as tmp:
         shutil.copyfile(result.log_file, tmp)
     report = write_json(inside(out_dir, f"{stem}-flight.json"), result.report.to_dict())
-    shutil.rmtree(result.log_file.parent, ignore_errors=True)
     return [log, report, write_summary(result, out_dir)]
