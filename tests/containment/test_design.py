@@ -176,3 +176,25 @@ def test_local_worst_case_forms():
     assert checks[0].max_real_eig_worst_case < 0 < checks[0].max_real_eig_worst_case_seed
     # the whole group agrees with the local picture
     assert global_loop(d, worst_case=True).max_real_eig > 0 > global_loop(d, worst_case=True, form="game").max_real_eig
+
+
+def test_theorem10_design_matrices_5_30_and_5_42():
+    """R_ik (5.42) > 0, Qhat_ik (5.30) >= 0 and the cost block Q_ik = blkdiag(Qtilde_i, Qhat_ik) >= 0 on every
+    edge of the seed's graph (what the proof of Theorem 10 needs), and Qhat_ik by its formula."""
+    from uavgames.containment.game import q_block, q_hat
+
+    d = _seed_design()
+    p, g = d.plant, d.graph
+    N = g.n_followers
+    edges = [(i, k) for i in range(N) for k in range(N) if g.follower_adjacency[i, k] > 0]
+    assert edges == [(1, 0), (2, 1), (3, 0), (3, 2)]
+    for i, k in edges:
+        me, nb = d.followers[i], d.followers[k]
+        R_ik = me.R_ik(N, p.B, np.eye(4))
+        assert np.linalg.eigvalsh(0.5 * (R_ik + R_ik.T)).min() > 0
+        Qh = q_hat(g.follower_adjacency[i, k], nb, p.B, R, R_ik)
+        ref = nb.P @ p.B @ np.linalg.inv(R) @ R_ik @ np.linalg.inv(R) @ p.B.T @ nb.P
+        np.testing.assert_allclose(Qh, ref, atol=1e-12 * np.abs(ref).max())
+        assert np.linalg.eigvalsh(0.5 * (Qh + Qh.T)).min() >= -1e-10 * np.abs(Qh).max()
+        blk = q_block(me, Qh)
+        assert np.linalg.eigvalsh(0.5 * (blk + blk.T)).min() >= -1e-10 * np.abs(blk).max()

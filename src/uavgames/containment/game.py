@@ -32,7 +32,8 @@ from uavgames.errors import DesignConditionError, RankDeficientError, ShapeError
 from uavgames.hinf.certificate import assumption4_holds, assumption5_holds, sufficient_condition_margin
 from uavgames.linalg.riccati import solve_gare
 
-__all__ = ["ContainmentPlant", "FollowerDesign", "ContainmentDesign", "design", "right_inverse", "check_plant"]
+__all__ = ["ContainmentPlant", "FollowerDesign", "ContainmentDesign", "design", "right_inverse", "check_plant", "q_hat",
+           "q_block"]
 
 FloatArray = NDArray[np.float64]
 
@@ -102,8 +103,22 @@ class FollowerDesign:
         return self.theorem10_min_eig >= -_PSD_RTOL
 
     def R_ik(self, N_followers: int, B: FloatArray, R_tilde: FloatArray) -> FloatArray:
-        """(5.42) ``R_ik = N^2 B'P_i Qtilde_i P_i B + Rtilde_ik``."""
+        """(5.42) ``R_ik = N^2 B'P_i Qtilde_i P_i B + Rtilde_ik`` (``Rtilde_ik > 0``)."""
         return N_followers**2 * B.T @ self.P @ self.Q_tilde @ self.P @ B + R_tilde
+
+
+def q_hat(a_ik: float, neighbour: FollowerDesign, B: FloatArray, R_k: FloatArray, R_ik: FloatArray) -> FloatArray:
+    """(5.30) ``Qhat_ik = a_ik Ptilde_k B R_k^-1 R_ik R_k^-1 B' Ptilde_k`` (with ``Ptilde_k = P_k``, Theorem 10)."""
+    G = neighbour.P @ B @ np.linalg.inv(R_k)
+    return a_ik * G @ R_ik @ G.T
+
+
+def q_block(me: FollowerDesign, Q_hat_ik: FloatArray) -> FloatArray:
+    """``Q_ik = blkdiag(Qtilde_i, Qhat_ik)`` of the graphical game's cost (5.26); Theorem 10 needs it PSD."""
+    n = me.Q_tilde.shape[0]
+    out = np.zeros((2 * n, 2 * n))
+    out[:n, :n], out[n:, n:] = me.Q_tilde, Q_hat_ik
+    return out
 
 
 @dataclass(frozen=True, eq=False)
