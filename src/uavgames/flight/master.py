@@ -44,6 +44,9 @@ LAND_SPEED = 0.3  #: SafeLand descent [m/s]
 ARMED_FLAG = mavlink.MAV_MODE_FLAG_SAFETY_ARMED
 TELEMETRY_HZ = 10.0  #: ATTITUDE / LOCAL_POSITION_NED rate asked of the vehicles (the master flies on motion capture)
 POSE_LOG_EVERY = 10  #: log every 10th motion-capture pose (10 Hz of 100 Hz)
+#: datagrams read per socket per tick: a flood waits in the kernel (which drops what does not fit)
+#: instead of starving the controllers (nominal traffic is a few datagrams per tick)
+MAX_READ_PER_TICK = 200
 
 
 @dataclass(frozen=True)
@@ -235,7 +238,7 @@ class _Master:
 
     # ------------------------------------------------------------------ I/O
     def _drain(self, t: float) -> None:
-        for msg, _addr in self.mocap_sock.receive():
+        for msg, _addr in self.mocap_sock.receive(MAX_READ_PER_TICK):
             v = self.by_id.get(msg.get_srcSystem())
             if v is None or msg.get_type() != "ATT_POS_MOCAP":
                 continue
@@ -245,7 +248,7 @@ class _Master:
             v.mocap += 1
             if self.log is not None and v.mocap % POSE_LOG_EVERY == 0:
                 self.log.pose(v.name, t, pos, q)
-        for msg, _addr in self.sock.receive():
+        for msg, _addr in self.sock.receive(MAX_READ_PER_TICK):
             v = self.by_id.get(msg.get_srcSystem())
             if v is None:
                 continue
@@ -261,7 +264,7 @@ class _Master:
             if self.gcs_sock is not None and kind in ("HEARTBEAT", "ATTITUDE", "LOCAL_POSITION_NED"):
                 self.gcs_sock.send_bytes(msg.get_msgbuf(), self.opts.gcs)
         if self.gcs_sock is not None:
-            for msg, _addr in self.gcs_sock.receive():
+            for msg, _addr in self.gcs_sock.receive(MAX_READ_PER_TICK // 4):
                 if msg.get_type() == "COMMAND_LONG" and msg.command == mavlink.MAV_CMD_NAV_LAND:
                     v = self.by_id.get(msg.target_system)
                     if v is not None:
@@ -511,6 +514,9 @@ def fly(scn, opts: FlyOptions, progress=None, *, stop=None) -> FlightReport:
             previous[sig] = signal.signal(sig, on_signal)
     try:
         m.start_vehicles()
+        socks = {"command": m.sock, "mocap": m.mocap_sock, "gcs": m.gcs_sock}
+        print("uavgames fly: master sockets " + " ".join(f"{k}={s.address[0]}:{s.address[1]}" for k, s in socks.items()
+                                                        if s is not None), file=sys.stderr, flush=True)
         m.wait_for_vehicles()
         return m.run(progress)
     finally:
