@@ -161,3 +161,21 @@ def test_followers_reach_the_seed_hull(tmp_path, yaw):
     L = load_scenario("mlf-quadrotor").to_domain().leaders
     np.testing.assert_allclose(d1, hull_distance(np.array(m["final_positions_m"]), L), atol=1e-7)
     np.testing.assert_allclose(m["final_positions_m"], np.tile(L.mean(axis=0), (4, 1)), atol=2e-3)  # the centroid
+
+
+def test_mcap_log_holds_every_agent_and_the_summary(tmp_path):
+    from mcap.reader import make_reader
+
+    _run(tmp_path, "sim.t_final=3", "sim.dynamics=lti")
+    with open(tmp_path / "mlf-quadrotor.mcap", "rb") as f:
+        msgs = [(ch.topic, m.log_time, json.loads(m.data)) for _, ch, m in make_reader(f).iter_messages()]
+    topics = {t for t, _, _ in msgs}
+    assert {f"/follower{i}/{k}" for i in range(1, 5) for k in ("pose", "attitude", "containment")} \
+        | {f"/leader{j}/pose" for j in range(1, 4)} | {"/run/summary"} == topics
+    poses = [(ns, d) for t, ns, d in msgs if t == "/follower1/pose"]
+    assert len(poses) == 151  # 3 s at 50 Hz, both ends
+    late = [(ns, d) for ns, d in poses if ns >= 1_500_000_000]
+    ns, d = late[0]
+    assert d["timestamp"]["sec"] == ns // 10**9 and d["timestamp"]["nsec"] == ns % 10**9 < 10**9
+    summary = next(d for t, _, d in msgs if t == "/run/summary")
+    assert summary["scenario"] == "mlf-quadrotor" and len(summary["metrics"]["final_positions_m"]) == 4

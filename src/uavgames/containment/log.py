@@ -10,8 +10,8 @@ import numpy as np
 from mcap.writer import Writer
 
 from uavgames.core.outputs import atomic_path
-from uavgames.io.mcaplog import (ATTITUDE_SCHEMA, POSE_IN_FRAME_SCHEMA, SUMMARY_SCHEMA, log_path, pose_message,
-                                 summary_metrics)
+from uavgames.io.mcaplog import (ATTITUDE_SCHEMA, POSE_IN_FRAME_SCHEMA, SUMMARY_SCHEMA, finish_kind_log, log_path,
+                                 pose_message)
 from uavgames.models.rotations import euler_to_quat
 
 __all__ = ["write_containment_mcap", "CONTAINMENT_STATE_SCHEMA"]
@@ -63,11 +63,5 @@ def write_containment_mcap(result, out_dir: Path) -> Path:
             for j, c in enumerate(lead):
                 w.add_message(c, log_time=t_ns, publish_time=t_ns, sequence=k,
                               data=json.dumps(pose_message(t_ns, tr.leaders[j, :3])).encode())
-        end = ns[-1] if ns else 0
-        body = {"scenario": scn.name, "exit_reason": result.exit_reason.value, "message": result.message,
-                "metrics": summary_metrics(result.metrics)}
-        w.add_message(summary, log_time=end, publish_time=end, sequence=0,
-                      data=json.dumps(body, allow_nan=False).encode())
-        w.add_metadata("uavgames", {"scenario": scn.name, "kind": scn.kind})
-        w.finish()
+        finish_kind_log(w, summary, result, ns[-1] if ns else 0)
     return path

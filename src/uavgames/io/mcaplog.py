@@ -51,7 +51,7 @@ from uavgames.models.rotations import euler_to_quat
 from uavgames.sim.result import SimResult
 
 __all__ = ["write_mcap", "McapStream", "iter_recovered", "read_mcap_summary", "agent_topic_prefixes", "log_path",
-           "pose_message", "summary_metrics"]
+           "pose_message", "summary_metrics", "finish_kind_log"]
 
 try:  # what a chunk cut short raises when it is decompressed
     from zstandard import ZstdError as _ZstdError
@@ -267,6 +267,18 @@ def summary_metrics(metrics) -> dict:
         return f if math.isfinite(f) else None
 
     return {str(k): one(v) for k, v in dict(metrics).items()}
+
+
+def finish_kind_log(writer, channel: int, result, end_ns: int) -> None:
+    """End a kind's own log: the ``/run/summary`` message (scenario, exit reason, message, metrics) at
+    ``end_ns``, the ``uavgames`` metadata record, and the footer."""
+    scn = result.config
+    body = {"scenario": scn.name, "exit_reason": result.exit_reason.value, "message": result.message,
+            "metrics": summary_metrics(result.metrics)}
+    writer.add_message(channel, log_time=end_ns, publish_time=end_ns, sequence=0,
+                       data=json.dumps(body, allow_nan=False).encode())
+    writer.add_metadata("uavgames", {"scenario": scn.name, "kind": scn.kind})
+    writer.finish()
 
 
 def _compression() -> CompressionType:

@@ -10,7 +10,7 @@ import numpy as np
 from mcap.writer import Writer
 
 from uavgames.core.outputs import atomic_path
-from uavgames.io.mcaplog import POSE_IN_FRAME_SCHEMA, SUMMARY_SCHEMA, log_path, pose_message, summary_metrics
+from uavgames.io.mcaplog import POSE_IN_FRAME_SCHEMA, SUMMARY_SCHEMA, finish_kind_log, log_path, pose_message
 
 __all__ = ["write_pursuit_mcap", "GAME_STATE_SCHEMA", "PLAYERS"]
 
@@ -48,11 +48,5 @@ def write_pursuit_mcap(result, out_dir: Path) -> Path:
                    "distance_m": float(np.linalg.norm(delta[i])), "v_pursuer_m_s": g.v_p[i, 0].tolist(),
                    "v_evader_m_s": g.v_e[i, 0].tolist()}
             w.add_message(state, log_time=t_ns, publish_time=t_ns, sequence=i, data=json.dumps(msg).encode())
-        end = int(ns[-1]) if ns.size else 0
-        body = {"scenario": scn.name, "exit_reason": result.exit_reason.value, "message": result.message,
-                "metrics": summary_metrics(result.metrics)}
-        w.add_message(summary, log_time=end, publish_time=end, sequence=0,
-                      data=json.dumps(body, allow_nan=False).encode())
-        w.add_metadata("uavgames", {"scenario": scn.name, "kind": scn.kind})
-        w.finish()
+        finish_kind_log(w, summary, result, int(ns[-1]) if ns.size else 0)
     return path
