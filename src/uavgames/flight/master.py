@@ -169,6 +169,8 @@ class _Master:
         self.left_formation = False
         self.skipped = 0  #: ticks skipped because the loop was late
         self.stop = None  #: a StopSignal from the caller (see :func:`fly`)
+        self.log: FlightLog | None = None  #: opened by :meth:`run`
+        self.log_path: Path | None = None  #: set by :func:`fly`
 
     # ------------------------------------------------------------------ start-up
     def _relay(self, target, seed):
@@ -502,7 +504,6 @@ def fly(scn, opts: FlyOptions, progress=None, *, stop=None) -> FlightReport:
     m = _Master(scn, opts)
     opts.out_dir.mkdir(parents=True, exist_ok=True)
     m.log_path = inside(opts.out_dir, f"{safe_stem(scn.name)}-flight.mcap")
-    m.log = None
     m.stop = stop
     previous = {}
 
