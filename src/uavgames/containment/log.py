@@ -10,8 +10,8 @@ import numpy as np
 from mcap.writer import Writer
 
 from uavgames.core.outputs import atomic_path
-from uavgames.io.mcaplog import (ATTITUDE_SCHEMA, POSE_IN_FRAME_SCHEMA, SUMMARY_SCHEMA, finish_kind_log, log_path,
-                                 pose_message)
+from uavgames.io.kindlog import finish_kind_log, pose_message
+from uavgames.io.mcaplog import ATTITUDE_SCHEMA, POSE_IN_FRAME_SCHEMA, SUMMARY_SCHEMA, log_path
 from uavgames.models.rotations import euler_to_quat
 
 __all__ = ["write_containment_mcap", "CONTAINMENT_STATE_SCHEMA"]

@@ -11,7 +11,8 @@ from pathlib import Path
 
 from mcap.writer import CompressionType, Writer
 
-from uavgames.io.mcaplog import POSE_IN_FRAME_SCHEMA, pose_message
+from uavgames.io.kindlog import pose_message
+from uavgames.io.mcaplog import POSE_IN_FRAME_SCHEMA
 
 __all__ = ["FlightLog", "FLUSH_PERIOD_S"]
 

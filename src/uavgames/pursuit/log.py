@@ -10,7 +10,8 @@ import numpy as np
 from mcap.writer import Writer
 
 from uavgames.core.outputs import atomic_path
-from uavgames.io.mcaplog import POSE_IN_FRAME_SCHEMA, SUMMARY_SCHEMA, finish_kind_log, log_path, pose_message
+from uavgames.io.kindlog import finish_kind_log, pose_message
+from uavgames.io.mcaplog import POSE_IN_FRAME_SCHEMA, SUMMARY_SCHEMA, log_path
 
 __all__ = ["write_pursuit_mcap", "GAME_STATE_SCHEMA", "PLAYERS"]
 
