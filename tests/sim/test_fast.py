@@ -101,3 +101,20 @@ def test_unsupported_reference_and_options_raise():
         simulate_fast(P, G, PID, Law(), x0, cfg)
     with pytest.raises(NotImplementedError, match="progress"):
         simulate_fast(P, G, PID, ref, x0, cfg, progress=lambda f: None)
+
+
+def test_fast_samples_other_references_per_agent():
+    """A reference with sample(times) other than an OffsetReference is sampled per agent (M = N columns)."""
+    ref, x0 = _setup(5, seed=11)
+
+    class Sampled:
+        def sample(self, times):
+            return ref.sample(times)
+
+    cfg = SimConfig(t_final=0.4, stop_on="all")
+    want = simulate(P, G, PID, ref, x0, cfg)
+    got = simulate_fast(P, G, PID, Sampled(), x0, cfg)
+    assert got.exit_reason is ExitReason.FINISHED
+    assert np.max(np.abs(got.states - want.states)) <= 1e-12
+    np.testing.assert_array_equal(got.pos_ref, want.pos_ref)
+    np.testing.assert_array_equal(got.vel_ref, want.vel_ref)
