@@ -67,6 +67,7 @@ def test_directed_formation_flies_and_lands(tmp_path, loss):
         if loss == 0:
             assert link["setpoints_lost"] == 0 and link["vehicle_rx_rejected"] == 0
         else:
+            assert link["counters_final"], link  # the vehicle's counters after its last set point
             lost = link["setpoints_lost"] / link["setpoints_sent"]
             assert 0.05 < lost < 0.15, link  # the relay's Bernoulli 10 %
             assert link["relay_command"]["down"]["dropped"] > 0
@@ -309,8 +310,9 @@ def test_connect_to_running_vehicles_and_fuzz_the_master(tmp_path):
     # error grows (follower 3's rms 0.5-1.1 m measured), so only the flight's course is asserted here
     _check_nominal(out, None)
     # every datagram was rejected by the parser or, when the loaded master was behind, dropped by the kernel
-    # at the full receive buffer (counted by the kernel); none was accepted
-    assert out["master_sockets"]["mocap"]["rejected"] + drops["mocap"] == 100_000, drops
+    # at the full receive buffer (the kernel's count also holds the real poses dropped then); none was accepted
+    rejected = out["master_sockets"]["mocap"]["rejected"]
+    assert rejected <= 100_000 <= rejected + drops["mocap"], (rejected, drops)
     assert out["master_sockets"]["mocap"]["received"] == sum(v["link"]["mocap_received"] for v in out["vehicles"])
 
 
@@ -341,4 +343,8 @@ def test_fuzz_every_master_port_during_a_flight(tmp_path):
     out = json.loads(stdout)
     _check_nominal(out, None)  # the flood's CPU shows in the formation error (rms up to 5 m measured under load)
     for name in ("command", "mocap", "gcs"):
-        assert out["master_sockets"][name]["rejected"] + drops[name] == FUZZ_PER_PORT, (name, drops)
+        rejected = out["master_sockets"][name]["rejected"]
+        assert rejected <= FUZZ_PER_PORT <= rejected + drops[name], (name, rejected, drops)
+    # and nothing but the vehicles' own datagrams was accepted on the vehicle link and the mocap port
+    assert out["master_sockets"]["mocap"]["received"] == sum(v["link"]["mocap_received"] for v in out["vehicles"])
+    assert out["master_sockets"]["command"]["received"] == sum(v["link"]["telemetry_received"] for v in out["vehicles"])

@@ -23,7 +23,8 @@ def test_the_reproduce_row_flies_at_ten_percent_loss():
 
 def test_run_writes_the_log_report_and_summary(tmp_path):
     res = runner.invoke(app, ["run", "fly-formation-directed-loss10", "--json", "--out", str(tmp_path),
-                              "--set", "set=[sim.t_final=12]", "--set", "flight.loss=0", "--set", "flight.time_scale=2"])
+                              "--set", "set=[sim.t_final=12]", "--set", "flight.loss=0",
+                              "--set", "flight.time_scale=2"])
     assert res.exit_code == 0, res.stdout
     out = json.loads(res.stdout)
     assert out["kind"] == "flight" and out["exit_reason"] == "landed" and out["metrics"]["all_idle"] is True

@@ -101,7 +101,8 @@ class _Vehicle:
     err2: float = 0.0
     n_err: int = 0
     last_cmd: float = -1.0
-    counters_t: float = -1.0  #: when the vehicle's last NAMED_VALUE_INT counters arrived (master clock)
+    counters_t: dict = field(default_factory=dict)  #: counter name -> when it last arrived (master clock)
+    counters_final: bool = False  #: the vehicle's counters were read after its last set point
 
 
 @dataclass(frozen=True)
@@ -262,7 +263,7 @@ class _Master:
             elif kind == "NAMED_VALUE_INT":
                 name = msg.name.rstrip("\x00") if isinstance(msg.name, str) else str(msg.name)
                 v.vehicle_counters[name] = msg.value
-                v.counters_t = t
+                v.counters_t[name] = t
             if self.gcs_sock is not None and kind in ("HEARTBEAT", "ATTITUDE", "LOCAL_POSITION_NED"):
                 self.gcs_sock.send_bytes(msg.get_msgbuf(), self.opts.gcs)
         if self.gcs_sock is not None:
@@ -437,13 +438,17 @@ class _Master:
         return self._report(t, exit_reason)
 
     def _final_counters(self, t_end: float, t0_wall: float) -> None:
-        """Set points stop at IDLE; wait (at most 2.5 s of flight time) for each vehicle's next once-a-second
-        counters, so ``setpoints_lost`` compares final numbers."""
+        """Set points stop at IDLE; wait (at most 4.5 s of flight time: the counters come once a second and
+        may be lost on a lossy link) for each vehicle's ``sp_rx`` sent after the end, so ``setpoints_lost``
+        compares final numbers."""
         S = self.opts.time_scale
-        deadline = time.monotonic() + 2.5 / S
-        while time.monotonic() < deadline and any(v.counters_t <= t_end + 0.01 for v in self.vehicles):
+        deadline = time.monotonic() + 4.5 / S
+        while time.monotonic() < deadline and any(v.counters_t.get("sp_rx", -1.0) <= t_end + 0.01
+                                                  for v in self.vehicles):
             self.sock.wait(0.02)
             self._drain((time.monotonic() - t0_wall) * S)
+        for v in self.vehicles:
+            v.counters_final = v.counters_t.get("sp_rx", -1.0) > t_end + 0.01
 
     def _link(self, v: _Vehicle) -> dict:
         c = v.vehicle_counters
@@ -451,6 +456,7 @@ class _Master:
                "vehicle_rx_rejected": c.get("rx_bad"), "telemetry_received": v.telemetry, "mocap_received": v.mocap}
         if c.get("sp_rx") is not None:
             out["setpoints_lost"] = max(0, v.sent - int(c["sp_rx"]))
+            out["counters_final"] = v.counters_final  #: False: the last counters were lost, the count is stale
         if v.relays:
             out["relay_command"] = v.relays[0].to_dict()
             out["relay_mocap"] = v.relays[1].to_dict()

@@ -32,7 +32,8 @@ class FlightExit(str, Enum):
 @dataclass(frozen=True, eq=False)
 class FlightRun(RunResult):
     """Metrics: ``all_idle``, ``n_vehicles``, ``failsafe_events``, ``max_formation_rms_error_m``
-    (followers, along TRACK_PATH), ``max_setpoints_lost_fraction``, ``tick_period_p50_ms`` /
+    (followers, along TRACK_PATH), ``max_setpoints_lost_fraction`` (over the vehicles whose final counters
+    arrived; ``None`` when none did), ``tick_period_p50_ms`` /
     ``tick_period_p99_ms`` / ``tick_compute_p50_ms`` / ``tick_compute_p99_ms`` (flight time),
     ``t_end_s``."""
 
@@ -44,7 +45,7 @@ def _metrics(rep: FlightReport) -> dict:
     d = rep.to_dict()
     rms = [v["formation_rms_error_m"] for v in d["vehicles"][1:] if v["formation_rms_error_m"] is not None]
     lost = [v["link"]["setpoints_lost"] / v["link"]["setpoints_sent"] for v in d["vehicles"]
-            if v["link"].get("setpoints_lost") is not None and v["link"]["setpoints_sent"]]
+            if v["link"].get("counters_final") and v["link"]["setpoints_sent"]]  # final counts only
     t = d["tick"]
     return {"all_idle": all(v["final_state"] == "IDLE" for v in d["vehicles"]), "n_vehicles": len(d["vehicles"]),
             "failsafe_events": sum(len(v["failsafes"]) for v in d["vehicles"]),
