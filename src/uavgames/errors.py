@@ -129,3 +129,8 @@ class MissingExtraError(UavgamesError, ImportError):
 class DesignConditionError(UavgamesError, ValueError):
     """A design matrix violates a condition the theorem it relies on needs (e.g. Theorem 10's
     positive semidefinite ``Qtilde_i``)."""
+
+
+class UnsupportedError(UavgamesError, NotImplementedError):
+    """A configuration a fast or specialised path does not handle; the message names the path that does
+    (e.g. ``uavgames.sim.quadsim.simulate`` for what ``uavgames.sim.fast`` does not compile)."""

@@ -6,6 +6,7 @@ import pytest
 from uavgames.control.attitude import AttitudePID
 from uavgames.control.backstepping import BacksteppingGains
 from uavgames.control.trajectory import SeedPath
+from uavgames.errors import UnsupportedError
 from uavgames.models.layout import POS, VEL
 from uavgames.models.quadrotor import QuadrotorParams
 from uavgames.sim.fast import simulate_fast
@@ -78,7 +79,7 @@ def test_fast_falls_back_to_reference_when_an_agent_fails():
 )
 def test_unsupported_config_raises(cfg):
     ref, x0 = _setup(2, seed=1)
-    with pytest.raises(NotImplementedError, match="fast path"):
+    with pytest.raises(UnsupportedError, match="fast path"):
         simulate_fast(P, G, PID, ref, x0, cfg)
 
 
@@ -89,7 +90,7 @@ def test_unsupported_reference_and_options_raise():
     def plain(t):  # a Reference without sample(times)
         return ref(t)
 
-    with pytest.raises(NotImplementedError, match="OffsetReference"):
+    with pytest.raises(UnsupportedError, match="OffsetReference"):
         simulate_fast(P, G, PID, plain, x0, cfg)
 
     class Law:  # a ForceLaw (formation laws are ForceLaws)
@@ -97,9 +98,9 @@ def test_unsupported_reference_and_options_raise():
 
         def __call__(self, k, t, x): ...
 
-    with pytest.raises(NotImplementedError, match="ForceLaw"):
+    with pytest.raises(UnsupportedError, match="ForceLaw"):
         simulate_fast(P, G, PID, Law(), x0, cfg)
-    with pytest.raises(NotImplementedError, match="progress"):
+    with pytest.raises(UnsupportedError, match="progress"):
         simulate_fast(P, G, PID, ref, x0, cfg, progress=lambda f: None)
 
 

@@ -22,7 +22,7 @@ does (finite desired force with f_zd above the feasibility floor, finite command
 the bounds); when any agent fails, the run is redone by the numpy reference :func:`simulate`, whose
 exit handling (retired agents, exit reasons, messages) is then the answer.  Other integrators, the
 ideal inner loop, formation (or any other :class:`ForceLaw`) outer loops, progress callbacks,
-sinks and stop flags raise :class:`NotImplementedError`.
+sinks and stop flags raise :class:`~uavgames.errors.UnsupportedError` (a ``NotImplementedError``).
 
 Not yet wired into ``uavgames run``.
 """
@@ -37,6 +37,7 @@ import numpy as np
 from uavgames.control.attitude import AttitudePID
 from uavgames.control.backstepping import BacksteppingGains
 from uavgames.control.inversion import MIN_FZ_FRACTION
+from uavgames.errors import UnsupportedError
 from uavgames.models.layout import N_STATE
 from uavgames.models.quadrotor import QuadrotorParams
 from uavgames.sim.guard import check_budget
@@ -230,20 +231,20 @@ def _kernel(x0, pos, vel, acc, yaw, off, c, kp, kd, P, D, I, bounds, Tc, dt, ns,
 
 
 def check_supported(reference, cfg: SimConfig, progress=None, sink=None, stop=None) -> None:
-    """Raise :class:`NotImplementedError` for what the fast path does not do (yet)."""
+    """Raise :class:`~uavgames.errors.UnsupportedError` for what the fast path does not do (yet)."""
     if cfg.integrator != "rk4":
-        raise NotImplementedError(f"the fast path integrates with rk4 only, not {cfg.integrator!r}; "
+        raise UnsupportedError(f"the fast path integrates with rk4 only, not {cfg.integrator!r}; "
                                   "use uavgames.sim.quadsim.simulate")
     if cfg.inner_loop != "pid":
-        raise NotImplementedError(f"the fast path runs the PID inner loop only, not {cfg.inner_loop!r}; "
+        raise UnsupportedError(f"the fast path runs the PID inner loop only, not {cfg.inner_loop!r}; "
                                   "use uavgames.sim.quadsim.simulate")
     if hasattr(reference, "start") or not hasattr(reference, "sample"):
-        raise NotImplementedError(f"the fast path runs the tracking law on a reference with sample(times) (an "
+        raise UnsupportedError(f"the fast path runs the tracking law on a reference with sample(times) (an "
                                   f"OffsetReference), not {type(reference).__name__}; formation and other ForceLaw "
                                   "outer loops need uavgames.sim.quadsim.simulate_law")
     for name, v in (("progress", progress), ("sink", sink), ("stop", stop)):
         if v is not None:
-            raise NotImplementedError(f"the fast path takes no {name} (yet); use uavgames.sim.quadsim.simulate")
+            raise UnsupportedError(f"the fast path takes no {name} (yet); use uavgames.sim.quadsim.simulate")
 
 
 def _reference_columns(reference, times: np.ndarray, na: int):
