@@ -72,6 +72,10 @@ class ScenarioKind:
         What ``uavgames analyze SCENARIO`` prints for this kind (options: the command's kind-specific
         flags that were given, e.g. ``model`` for formations; a kind raises ``ScenarioError`` on one it
         does not take).  None: the kind has no analysis.
+    run_many : callable ``(scenarios: list) -> list[RunResult]`` or None
+        Validated scenarios -> their results, in order: the same as calling ``run`` on each, but allowed to
+        batch them (e.g. in one compiled simulation).  ``uavgames sweep`` uses it for each task's batch of
+        points when present, else ``run`` per point.  None: no batched path.
     help : str
         One line for ``uavgames --help``.
     """
@@ -84,6 +88,7 @@ class ScenarioKind:
     app: Any = None
     help: str = ""
     analyze: Callable[..., dict] | None = None
+    run_many: Callable[[list], list] | None = None
 
 
 def get_kind(name: str) -> ScenarioKind:
