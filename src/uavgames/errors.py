@@ -134,3 +134,21 @@ class DesignConditionError(UavgamesError, ValueError):
 class UnsupportedError(UavgamesError, NotImplementedError):
     """A configuration a fast or specialised path does not handle; the message names the path that does
     (e.g. ``uavgames.sim.quadsim.simulate`` for what ``uavgames.sim.fast`` does not compile)."""
+
+
+class SweepError(ScenarioError):
+    """A sweep specification (``uavgames sweep``) is invalid: a malformed, empty or duplicate ``--grid``,
+    a grid value that fails the scenario's validation, ``--samples`` below 1, ...; the message names the key."""
+
+
+class NoSeedFieldError(SweepError):
+    """``--samples`` above 1 for a scenario kind that has no seed field to vary between samples."""
+
+
+class SchedulerError(UavgamesError, ConnectionError):
+    """A Dask scheduler (``uavgames sweep --scheduler``) cannot be reached or has no workers."""
+
+
+class SweepMismatchError(OutputError):
+    """A sweep's ``--out`` folder holds the table of a different sweep (another scenario, grid, samples or
+    seed); rows of two sweeps are never mixed."""
