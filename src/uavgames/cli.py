@@ -30,6 +30,7 @@ from uavgames.core.verdict import HOLDS
 from uavgames.errors import ScenarioError
 from uavgames.flight import cli as flight_cli
 from uavgames.reproduce import run_rows, write_report_dir
+from uavgames.sweep import cli as sweep_cli
 
 app = typer.Typer(add_completion=False, no_args_is_help=True,
                   help="Multi-UAV distributed control and differential games (seed reproduction and design).")
@@ -66,6 +67,7 @@ def analyze(
 app.command("fly")(flight_cli.fly)
 app.command("vehicle", context_settings={"allow_extra_args": True, "ignore_unknown_options": True,
                                          "help_option_names": []})(flight_cli.vehicle)
+app.command("sweep")(sweep_cli.sweep)
 
 
 def _fmt(v) -> str:
