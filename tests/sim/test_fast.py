@@ -9,7 +9,7 @@ from uavgames.control.trajectory import SeedPath
 from uavgames.errors import UnsupportedError
 from uavgames.models.layout import POS, VEL
 from uavgames.models.quadrotor import QuadrotorParams
-from uavgames.sim.fast import simulate_fast
+from uavgames.sim.fast import simulate_fast, simulate_law_fast
 from uavgames.sim.quadsim import OffsetReference, SimConfig, simulate
 from uavgames.sim.result import ExitReason
 
@@ -93,15 +93,15 @@ def test_unsupported_reference_and_options_raise():
     with pytest.raises(UnsupportedError, match="OffsetReference"):
         simulate_fast(P, G, PID, plain, x0, cfg)
 
-    class Law:  # a ForceLaw (formation laws are ForceLaws)
+    class Law:  # a ForceLaw other than the formation law
         def start(self, times, batch): ...
 
         def __call__(self, k, t, x): ...
 
-    with pytest.raises(UnsupportedError, match="ForceLaw"):
+    with pytest.raises(UnsupportedError, match=r"formation law, not Law"):
+        simulate_law_fast(P, PID, Law(), x0, cfg)
+    with pytest.raises(UnsupportedError, match=r"sample\(times\)"):
         simulate_fast(P, G, PID, Law(), x0, cfg)
-    with pytest.raises(UnsupportedError, match="progress"):
-        simulate_fast(P, G, PID, ref, x0, cfg, progress=lambda f: None)
 
 
 def test_fast_samples_other_references_per_agent():

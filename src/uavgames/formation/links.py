@@ -35,7 +35,7 @@ from uavgames.delay import validate_tau
 from uavgames.errors import DelayError, LinkModelError, ShapeError
 from uavgames.sim.integrate import whole_multiple
 
-__all__ = ["DelaySpec", "LossSpec", "LinkBuffer", "LinkModelError", "link_delays"]
+__all__ = ["DelaySpec", "LossSpec", "LinkBuffer", "LinkDelays", "LinkModelError", "link_delays"]
 
 
 def _prob(name: str, p: float) -> float:
@@ -212,12 +212,29 @@ class LinkBuffer:
         return self.hist[p, self.src]
 
 
-def link_delays(spec: DelaySpec, dst: np.ndarray, src: np.ndarray, rng: np.random.Generator):
-    """Callable ``t -> (E,)`` delays of the links ``src -> dst`` (nodes: 0 leader, i follower i)."""
+@dataclass(frozen=True, eq=False)
+class LinkDelays:
+    """Delays of the links at time ``t``: ``tau0 + amplitude sin(2 pi t / period + phase)`` (a sinusoid
+    delay) or ``tau0`` (``phase`` None: constant or per-link); callable ``t -> (E,)`` delays [s].
+    Its fields are what the compiled fast path (:mod:`uavgames.sim.network`) reads."""
+
+    tau0: np.ndarray
+    amplitude: float = 0.0
+    period: float = 1.0
+    phase: np.ndarray | None = None
+
+    def __call__(self, t: float) -> np.ndarray:
+        if self.phase is None:
+            return self.tau0
+        return self.tau0 + self.amplitude * np.sin(2.0 * np.pi * t / self.period + self.phase)
+
+
+def link_delays(spec: DelaySpec, dst: np.ndarray, src: np.ndarray, rng: np.random.Generator) -> LinkDelays:
+    """Delays ``t -> (E,)`` of the links ``src -> dst`` (nodes: 0 leader, i follower i); a sinusoid
+    delay draws one phase per link from ``rng``."""
     E = dst.size
     if spec.kind == "constant":
-        tau = np.full(E, float(spec.tau))
-        return lambda t: tau
+        return LinkDelays(np.full(E, float(spec.tau)))
     if spec.kind == "per-link":
         per, lead = np.asarray(spec.per_link), np.asarray(spec.leader)
         n = per.shape[0]
@@ -225,8 +242,6 @@ def link_delays(spec: DelaySpec, dst: np.ndarray, src: np.ndarray, rng: np.rando
             raise ShapeError(f"per-link delays need per_link (N, N) and leader (N,); got {per.shape}, {lead.shape}")
         if np.max(dst) > n:
             raise ShapeError(f"per-link delays are for {n} followers but the graph has {int(np.max(dst))}")
-        tau = np.where(src == 0, lead[dst - 1], per[dst - 1, np.maximum(src - 1, 0)])
-        return lambda t: tau
+        return LinkDelays(np.where(src == 0, lead[dst - 1], per[dst - 1, np.maximum(src - 1, 0)]).astype(float))
     phase = rng.uniform(0.0, 2.0 * np.pi, E)
-    tau0, a, T = float(spec.tau), float(spec.amplitude), float(spec.period)
-    return lambda t: tau0 + a * np.sin(2.0 * np.pi * t / T + phase)
+    return LinkDelays(np.full(E, float(spec.tau)), float(spec.amplitude), float(spec.period), phase)

@@ -1,258 +1,119 @@
-"""Compiled (numba) fast path of the batched tracking simulation.
+"""The compiled fast path: :func:`simulate_fast` (trackers), :func:`simulate_law_fast` (any supported outer
+loop) and :func:`simulate_many_fast` (a batch of independent formations in one kernel).
 
-:func:`simulate_fast` takes the inputs of :func:`uavgames.sim.quadsim.simulate` for a
-:class:`~uavgames.sim.laws.TrackingLaw` on an :class:`~uavgames.sim.laws.OffsetReference` and
-returns the same :class:`~uavgames.sim.result.SimResult`.  The reference is read once as contiguous
-float64 arrays (an OffsetReference as its trajectory, (K, 3), plus its offsets); then one compiled kernel
-runs the agents in parallel (``numba.prange``: each thread one block of agents, one parallel region per
-run) and, inside, each agent through all control steps, running the seed's cascade:
+Each takes the inputs of its numpy reference (:func:`uavgames.sim.quadsim.simulate`,
+:func:`~uavgames.sim.quadsim.simulate_law`) and returns the same :class:`~uavgames.sim.result.SimResult`, to
+about 1e-12 in every array (the tests check it), running :mod:`uavgames.sim.network`'s kernel in chunks of
+control steps.  Between chunks the driver does what the reference does once per step: it streams the
+finished samples into the ``sink`` (at least once per second of wall time), reports ``progress`` and checks
+the ``stop`` flag (the run then ends ``interrupted`` at the last finished step, as the reference does).
 
-backstepping (2.22) -> inversion (2.10)-(2.13) -> attitude PID and mixing (2.14)-(2.18) ->
-rotor wrench (2.19)-(2.20) -> ``substeps`` RK4 steps of the rigid body (2.1)-(2.6), commands held.
+Supported: ``integrator="rk4"``, ``inner_loop="pid"``; outer loops: a
+:class:`~uavgames.sim.laws.TrackingLaw` on a reference with ``sample(times)`` (an
+:class:`~uavgames.sim.laws.OffsetReference`) and the
+:class:`~uavgames.formation.law.FormationLaw` (constant, per-link and sinusoid delays; Bernoulli and
+Gilbert-Elliott loss; any packet period).  :func:`check_supported` raises
+:class:`~uavgames.errors.UnsupportedError` (a ``NotImplementedError``) for anything else.
 
-Every formula is written out in the floating-point operation order of the numpy code
-(``fastmath`` off), so the states equal the reference to about 1e-12 (the tests check it).
-Nothing is allocated inside the kernel: each agent's state and memory are locals and the outputs are
-preallocated (K, N, ...) arrays.
-
-Supported: ``integrator="rk4"``, ``inner_loop="pid"``, a reference with ``sample(times)``
-(an OffsetReference), runs in which no agent fails.  Both ``stop_on`` values are accepted since
-they agree while no agent fails.  The kernel checks each agent at every step the way the reference
-does (finite desired force with f_zd above the feasibility floor, finite commands, state within
-the bounds); when any agent fails, the run is redone by the numpy reference :func:`simulate`, whose
-exit handling (retired agents, exit reasons, messages) is then the answer.  Other integrators, the
-ideal inner loop, formation (or any other :class:`ForceLaw`) outer loops, progress callbacks,
-sinks and stop flags raise :class:`~uavgames.errors.UnsupportedError` (a ``NotImplementedError``).
-
-Not yet wired into ``uavgames run``.
+Failures: when a node fails (its group is one system), the driver redoes the run with the numpy reference
+from the start (a copy of the law taken before the run, so the same random draws), whose exit handling
+(exit reasons, messages, retired agents) is then the answer; the samples already streamed are not sent twice.
 """
 
 from __future__ import annotations
 
-import math
+import copy
+import time
+from dataclasses import dataclass
 
 import numba
 import numpy as np
 
-from uavgames.control.attitude import AttitudePID
-from uavgames.control.backstepping import BacksteppingGains
-from uavgames.control.inversion import MIN_FZ_FRACTION
 from uavgames.errors import UnsupportedError
 from uavgames.models.layout import N_STATE
-from uavgames.models.quadrotor import QuadrotorParams
-from uavgames.sim.guard import check_budget
-from uavgames.sim.laws import OffsetReference
-from uavgames.sim.quadsim import SimConfig, _check_offsets, _initial_states, _state_bounds, simulate
+from uavgames.sim.compiled import constants
+from uavgames.sim.guard import FLUSH_SAMPLES, FLUSH_SECONDS, check_budget
+from uavgames.sim.laws import OffsetReference, TrackingLaw
+from uavgames.sim.network import FOLLOWER, LEADER, REFERENCE, max_lookback, net_steps, net_steps_serial
+from uavgames.sim.quadsim import SimConfig, _check_offsets, _final_exit, _initial_states, _state_bounds
+from uavgames.sim.quadsim import simulate_law
 from uavgames.sim.result import ExitReason, SimResult
 
-__all__ = ["check_supported", "compile_kernel", "simulate_fast"]
+__all__ = ["check_supported", "compile_kernel", "simulate_fast", "simulate_law_fast", "simulate_many_fast",
+           "SERIAL_BELOW"]
 
-# indices into the constants vector handed to the kernel
-_MASS, _G, _WEIGHT, _MIN_FZ, _K, _LK, _D, _IX, _IY, _IZ, _OMEGA_H, _OMEGA_MAX, _HOVER_DEN = range(13)
-_N_CONST = 13
-_PI = math.pi
-_TWO_PI = 2.0 * math.pi
-
-def _constants(params: QuadrotorParams) -> np.ndarray:
-    """The scalars of the cascade, each computed exactly as the numpy code computes it."""
-    c = np.empty(_N_CONST)
-    c[_MASS], c[_G], c[_WEIGHT] = params.mass, params.g, params.weight
-    c[_MIN_FZ] = MIN_FZ_FRACTION * params.weight  # feasible_force
-    c[_K], c[_LK], c[_D] = params.k_thrust, params.arm * params.k_thrust, params.d_drag  # rotor_wrench
-    c[_IX], c[_IY], c[_IZ] = params.inertia
-    c[_OMEGA_H], c[_OMEGA_MAX] = params.omega_hover, params.omega_max
-    c[_HOVER_DEN] = 8.0 * params.k_thrust * params.omega_hover  # hover_delta (2.18)
-    return c
+#: networks with fewer nodes than this run the serial kernel (a parallel region per step costs more there)
+SERIAL_BELOW = 64
+#: wall time of one chunk of steps the driver aims at [s] (progress, streaming and the stop flag between)
+CHUNK_SECONDS = 0.25
+_ARRAYS = ("states", "pos_ref", "vel_ref", "force_des", "euler_des", "thrust", "torque", "rotor_speed")
+_TAILS = {"states": (N_STATE,), "pos_ref": (3,), "vel_ref": (3,), "force_des": (3,), "euler_des": (3,),
+          "thrust": (), "torque": (3,), "rotor_speed": (4,)}
 
 
-@numba.njit(cache=True, fastmath=False, inline="always")
-def _wrap(a):
-    """``wrap_angle``: pi - mod(pi - a, 2 pi)."""
-    return _PI - (_PI - a) % _TWO_PI  # numba's float % is CPython's, which is numpy's np.mod
+def check_supported(law, cfg: SimConfig) -> None:
+    """Raise :class:`~uavgames.errors.UnsupportedError` for what the fast path does not do."""
+    from uavgames.formation.law import FormationLaw
 
-
-@numba.njit(cache=True, fastmath=False, inline="always")
-def _deriv(x, mu, t0, t1, t2, c):
-    """``dynamics`` at the state tuple ``x`` (operation order of the numpy code); returns the slope tuple."""
-    phi, theta, psi = x[6], x[7], x[8]
-    p, q, r = x[9], x[10], x[11]
-    sf, cf = math.sin(phi), math.cos(phi)
-    st, ct = math.sin(theta), math.cos(theta)
-    sp, cp = math.sin(psi), math.cos(psi)
-    a = mu / c[_MASS]
-    v = q * sf + r * cf  # inverse of (2.1)
-    ix, iy, iz = c[_IX], c[_IY], c[_IZ]
-    return (x[3], x[4], x[5],
-            a * (sf * sp + cf * st * cp),  # (2.6)
-            a * (-sf * cp + cf * st * sp),
-            a * (cf * ct) - c[_G],
-            p + v * (st / ct),
-            q * cf - r * sf,
-            v / ct,
-            (t0 - (iz - iy) * q * r) / ix,  # Euler: I w' = tau - w x I w
-            (t1 - (ix - iz) * r * p) / iy,
-            (t2 - (iy - ix) * p * q) / iz)
-
-
-@numba.njit(cache=True, fastmath=False, inline="always")
-def _axpy(x, h, k):
-    """``x + h * k`` entry by entry on 12-tuples."""
-    return (x[0] + h * k[0], x[1] + h * k[1], x[2] + h * k[2], x[3] + h * k[3], x[4] + h * k[4], x[5] + h * k[5],
-            x[6] + h * k[6], x[7] + h * k[7], x[8] + h * k[8], x[9] + h * k[9], x[10] + h * k[10],
-            x[11] + h * k[11])
-
-
-@numba.njit(cache=True, fastmath=False, inline="always")
-def _rk4_end(x, h6, k1, k2, k3, k4):
-    """``x + h6 * (k1 + 2 k2 + 2 k3 + k4)`` entry by entry on 12-tuples (integrate.rk4_step)."""
-    return (x[0] + h6 * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0]),
-            x[1] + h6 * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1]),
-            x[2] + h6 * (k1[2] + 2.0 * k2[2] + 2.0 * k3[2] + k4[2]),
-            x[3] + h6 * (k1[3] + 2.0 * k2[3] + 2.0 * k3[3] + k4[3]),
-            x[4] + h6 * (k1[4] + 2.0 * k2[4] + 2.0 * k3[4] + k4[4]),
-            x[5] + h6 * (k1[5] + 2.0 * k2[5] + 2.0 * k3[5] + k4[5]),
-            x[6] + h6 * (k1[6] + 2.0 * k2[6] + 2.0 * k3[6] + k4[6]),
-            x[7] + h6 * (k1[7] + 2.0 * k2[7] + 2.0 * k3[7] + k4[7]),
-            x[8] + h6 * (k1[8] + 2.0 * k2[8] + 2.0 * k3[8] + k4[8]),
-            x[9] + h6 * (k1[9] + 2.0 * k2[9] + 2.0 * k3[9] + k4[9]),
-            x[10] + h6 * (k1[10] + 2.0 * k2[10] + 2.0 * k3[10] + k4[10]),
-            x[11] + h6 * (k1[11] + 2.0 * k2[11] + 2.0 * k3[11] + k4[11]))
-
-
-@numba.njit(cache=True, fastmath=False, inline="always")
-def _run_agent(i, x0, pos, vel, acc, yaw, off, c, kp, kd, P, D, I, bounds, Tc, dt, ns,
-               states, pos_ref, vel_ref, force_des, euler_des, thrust, torque, rotor_speed):
-    """Control steps ``0..n`` of agent ``i`` (plant steps between them), state and memory in locals.
-
-    The reference of agent ``i`` is column ``col`` of ``pos``, ``vel``, ``acc``, ``yaw`` (``col = i``, or 0 when they
-    hold one column for all agents) with ``off[i]`` added to the position; ``pos_ref``, ``vel_ref`` get what it used.
-    Returns the step at which the agent failed (the reference then decides what happens), or -1."""
-    n = states.shape[0] - 1
-    col = i if pos.shape[1] > 1 else i - i  # (not 0: the prange index may be unsigned)
-    o0, o1, o2 = off[i, 0], off[i, 1], off[i, 2]
-    x = (x0[i, 0], x0[i, 1], x0[i, 2], x0[i, 3], x0[i, 4], x0[i, 5],
-         x0[i, 6], x0[i, 7], x0[i, 8], x0[i, 9], x0[i, 10], x0[i, 11])
-    integ0 = integ1 = integ2 = 0.0
-    prev0 = prev1 = prev2 = 0.0
-    h = 0.5 * dt
-    h6 = dt / 6.0
-    mass, omax = c[_MASS], c[_OMEGA_MAX]
-    for k in range(n + 1):
-        for j in range(N_STATE):
-            states[k, i, j] = x[j]
-        px, py, pz = pos[k, col, 0] + o0, pos[k, col, 1] + o1, pos[k, col, 2] + o2  # OffsetReference.sample
-        vx, vy, vz = vel[k, col, 0], vel[k, col, 1], vel[k, col, 2]
-        pos_ref[k, i, 0], pos_ref[k, i, 1], pos_ref[k, i, 2] = px, py, pz
-        vel_ref[k, i, 0], vel_ref[k, i, 1], vel_ref[k, i, 2] = vx, vy, vz
-        # backstepping (2.22): m (acc + kd vel_err + kp pos_err), then + m g on z
-        fx = mass * (acc[k, col, 0] + kd[0] * (vx - x[3]) + kp[0] * (px - x[0]))
-        fy = mass * (acc[k, col, 1] + kd[1] * (vy - x[4]) + kp[1] * (py - x[1]))
-        fz = mass * (acc[k, col, 2] + kd[2] * (vz - x[5]) + kp[2] * (pz - x[2]))
-        fz += c[_WEIGHT]
-        force_des[k, i, 0], force_des[k, i, 1], force_des[k, i, 2] = fx, fy, fz
-        if not (math.isfinite(fx) and math.isfinite(fy) and math.isfinite(fz)) or not fz > c[_MIN_FZ]:
-            return k
-        # inversion (2.10)-(2.13)
-        psi = yaw[k, col]
-        sp, cp = math.sin(psi), math.cos(psi)
-        theta_d = math.atan((fx * cp + fy * sp) / fz)
-        ct = math.cos(theta_d)
-        phi_d = math.atan(ct * (fx * sp - fy * cp) / fz)
-        cphi_ctheta = math.cos(phi_d) * ct
-        mu_d = fz / cphi_ctheta
-        wdot = mu_d / mass - c[_G] * cphi_ctheta
-        # attitude loop (2.14): Euler-rate backward differences, wrapped yaw difference
-        if k > 0:
-            e0 = (phi_d - prev0) / Tc
-            e1 = (theta_d - prev1) / Tc
-            e2 = _wrap(psi - prev2) / Tc
-        else:
-            e0 = e1 = e2 = 0.0
-        sfd, cfd, std, ctd = math.sin(phi_d), math.cos(phi_d), math.sin(theta_d), math.cos(theta_d)
-        rd0 = e0 - std * e2
-        rd1 = cfd * e1 + ctd * sfd * e2
-        rd2 = -sfd * e1 + ctd * cfd * e2
-        err0 = phi_d - x[6]
-        err1 = theta_d - x[7]
-        err2 = _wrap(psi - x[8])
-        # PID (2.15), integral used before its update
-        d0 = P[0] * err0 + D[0] * (rd0 - x[9]) + I[0] * integ0
-        d1 = P[1] * err1 + D[1] * (rd1 - x[10]) + I[1] * integ1
-        d2 = P[2] * err2 + D[2] * (rd2 - x[11]) + I[2] * integ2
-        base = c[_OMEGA_H] + mass * wdot / c[_HOVER_DEN]  # (2.17)-(2.18)
-        # MIXER (2.16), accumulated column by column as cmd @ MIXER.T; clipped to [0, omega_max]
-        w1 = min(max(base - d1 + d2, 0.0), omax)
-        w2 = min(max(base - d0 - d2, 0.0), omax)
-        w3 = min(max(base + d1 + d2, 0.0), omax)
-        w4 = min(max(base + d0 - d2, 0.0), omax)
-        integ0 = integ0 + Tc * err0
-        integ1 = integ1 + Tc * err1
-        integ2 = integ2 + Tc * err2
-        prev0, prev1, prev2 = phi_d, theta_d, psi
-        # rotor wrench (2.19)-(2.20)
-        s1, s2, s3, s4 = w1 * w1, w2 * w2, w3 * w3, w4 * w4
-        mu = c[_K] * (s1 + s2 + s3 + s4)
-        t0 = c[_LK] * (s4 - s2)
-        t1 = c[_LK] * (s3 - s1)
-        t2 = c[_D] * (s1 + s3 - s2 - s4)
-        euler_des[k, i, 0], euler_des[k, i, 1], euler_des[k, i, 2] = phi_d, theta_d, psi
-        thrust[k, i] = mu
-        torque[k, i, 0], torque[k, i, 1], torque[k, i, 2] = t0, t1, t2
-        rotor_speed[k, i, 0], rotor_speed[k, i, 1] = w1, w2
-        rotor_speed[k, i, 2], rotor_speed[k, i, 3] = w3, w4
-        if not (math.isfinite(phi_d) and math.isfinite(theta_d) and math.isfinite(psi) and math.isfinite(mu)
-                and math.isfinite(t0) and math.isfinite(t1) and math.isfinite(t2) and math.isfinite(w1)
-                and math.isfinite(w2) and math.isfinite(w3) and math.isfinite(w4)):
-            return k
-        if k == n:
-            break
-        # RK4 (integrate.rk4_step), mu and tau held over the control period
-        for _ in range(ns):
-            k1 = _deriv(x, mu, t0, t1, t2, c)
-            k2 = _deriv(_axpy(x, h, k1), mu, t0, t1, t2, c)
-            k3 = _deriv(_axpy(x, h, k2), mu, t0, t1, t2, c)
-            k4 = _deriv(_axpy(x, dt, k3), mu, t0, t1, t2, c)
-            x = _rk4_end(x, h6, k1, k2, k3, k4)
-        for j in range(N_STATE):
-            if not abs(x[j]) <= bounds[j]:  # also False for NaN
-                return k
-    return -1
-
-
-@numba.njit(parallel=True, fastmath=False, cache=True)
-def _kernel(x0, pos, vel, acc, yaw, off, c, kp, kd, P, D, I, bounds, Tc, dt, ns,
-            states, pos_ref, vel_ref, force_des, euler_des, thrust, torque, rotor_speed, fail_step):
-    """All agents (``numba.prange``: each thread one block of agents), each through all control steps ``0..n``.
-
-    ``fail_step[i]`` is the step at which agent ``i`` failed (it is not run further), or -1."""
-    for i in numba.prange(x0.shape[0]):
-        fail_step[i] = _run_agent(i, x0, pos, vel, acc, yaw, off, c, kp, kd, P, D, I, bounds, Tc, dt, ns,
-                                  states, pos_ref, vel_ref, force_des, euler_des, thrust, torque, rotor_speed)
-
-
-def check_supported(reference, cfg: SimConfig, progress=None, sink=None, stop=None) -> None:
-    """Raise :class:`~uavgames.errors.UnsupportedError` for what the fast path does not do (yet)."""
     if cfg.integrator != "rk4":
         raise UnsupportedError(f"the fast path integrates with rk4 only, not {cfg.integrator!r}; "
-                                  "use uavgames.sim.quadsim.simulate")
+                               "use sim.engine: reference (uavgames.sim.quadsim)")
     if cfg.inner_loop != "pid":
         raise UnsupportedError(f"the fast path runs the PID inner loop only, not {cfg.inner_loop!r}; "
-                                  "use uavgames.sim.quadsim.simulate")
-    if hasattr(reference, "start") or not hasattr(reference, "sample"):
-        raise UnsupportedError(f"the fast path runs the tracking law on a reference with sample(times) (an "
-                                  f"OffsetReference), not {type(reference).__name__}; formation and other ForceLaw "
-                                  "outer loops need uavgames.sim.quadsim.simulate_law")
-    for name, v in (("progress", progress), ("sink", sink), ("stop", stop)):
-        if v is not None:
-            raise UnsupportedError(f"the fast path takes no {name} (yet); use uavgames.sim.quadsim.simulate")
+                               "use sim.engine: reference (uavgames.sim.quadsim)")
+    if type(law) is FormationLaw:
+        return
+    if type(law) is TrackingLaw and hasattr(law.reference, "sample") and not hasattr(law.reference, "start"):
+        return
+    what = type(law.reference).__name__ if type(law) is TrackingLaw else type(law).__name__
+    raise UnsupportedError(f"the fast path runs the tracking law on a reference with sample(times) (an "
+                           f"OffsetReference) and the formation law, not {what}; use sim.engine: reference")
 
 
-def _reference_columns(reference, times: np.ndarray, na: int):
-    """The reference as contiguous float64 ``pos, vel, acc`` (K, M, 3), ``yaw`` (K, M) and offsets ``off`` (na, 3).
+@dataclass
+class _Net:
+    """Flat arrays of M nodes in G groups, as the kernel reads them (see uavgames.sim.network)."""
 
-    An :class:`OffsetReference` gives its trajectory once (M = 1) and its offsets, the kernel adding them as
-    ``OffsetReference.sample`` does (so no (K, na, 3) copies are built); any other reference is sampled per agent
-    (M = na) with zero offsets.  ``pos`` is None when the shapes do not fit ``na`` agents."""
+    kind: np.ndarray
+    col: np.ndarray
+    off: np.ndarray
+    accm: np.ndarray
+    kp: np.ndarray
+    kd: np.ndarray
+    group: np.ndarray
+    lead_slot: np.ndarray
+    rp: np.ndarray
+    esrc: np.ndarray
+    ew: np.ndarray
+    eoff: np.ndarray
+    etau: np.ndarray
+    eamp: np.ndarray
+    ephase: np.ndarray
+    period: float
+    sinus: bool
+    interp: np.ndarray
+    delivered: np.ndarray
+    deg: np.ndarray
+    every: int
+    Tp: float
+    depth: int
+    pos: np.ndarray
+    vel: np.ndarray
+    acc: np.ndarray
+    yaw: np.ndarray
+
+
+def _no_links(m: int):
+    """Edge arrays of m nodes without links."""
+    z = np.zeros(0)
+    return dict(rp=np.zeros(m + 1, dtype=np.int64), esrc=np.zeros(0, dtype=np.int64), ew=z, eoff=np.zeros((0, 3)),
+                etau=z, eamp=z, ephase=z, period=1.0, sinus=False, interp=np.zeros(0, dtype=np.bool_),
+                delivered=np.ones((1, 0), dtype=np.bool_), deg=np.zeros(m), every=1, Tp=1.0, depth=1)
+
+
+def _tracking_net(law: TrackingLaw, times: np.ndarray, na: int) -> _Net | None:
+    """The trackers of ``law`` as one group; None when the reference's shapes do not fit ``na`` agents."""
+    reference = law.reference
     if type(reference) is OffsetReference:
         cols = tuple(np.ascontiguousarray(np.asarray(a, dtype=float))[:, None, :] for a in reference.traj(times))
         yaw = np.full((times.shape[0], 1), float(getattr(reference.traj, "yaw", 0.0)))
@@ -264,70 +125,296 @@ def _reference_columns(reference, times: np.ndarray, na: int):
     k = times.shape[0]
     if pos.shape != (k, pos.shape[1], 3) or pos.shape[1] not in (1, na) or yaw.shape != (k, pos.shape[1]) \
             or vel.shape != pos.shape or acc.shape != pos.shape or off.shape != (na, 3):
-        return None, None, None, None, None
-    return pos, vel, acc, yaw, off
+        return None
+    col = np.arange(na, dtype=np.int64) if pos.shape[1] > 1 else np.zeros(na, dtype=np.int64)
+    gains = law.gains
+    return _Net(kind=np.full(na, REFERENCE, dtype=np.int64), col=col, off=off, accm=np.ones(na),
+                kp=np.tile(gains.kp, (na, 1)), kd=np.tile(gains.kd, (na, 1)), group=np.zeros(na, dtype=np.int64),
+                lead_slot=np.full(1, -1, dtype=np.int64), pos=pos, vel=vel, acc=acc, yaw=yaw, **_no_links(na))
 
 
-def simulate_fast(
-    params: QuadrotorParams,
-    gains: BacksteppingGains,
-    pid: AttitudePID,
-    reference,
-    x0: np.ndarray,
-    config: SimConfig | None = None,
-    progress=None,
-    *,
-    sink=None,
-    stop=None,
-) -> SimResult:
-    """Compiled equivalent of :func:`uavgames.sim.quadsim.simulate` (module doc for what is supported).
+def _formation_net(laws: list, times: np.ndarray, n_steps: int) -> _Net:
+    """B formations (law b: nodes of group b, leader first) as one network; draws each law's losses and
+    delay phases from its generator exactly as :meth:`FormationLaw.start` does."""
+    from uavgames.formation.links import link_delays
+    from uavgames.sim.integrate import whole_multiple
 
-    Returns the :class:`SimResult` of ``simulate`` to ~1e-12 in every array.  A run in which an
-    agent fails is redone by ``simulate`` and its result returned.
-    """
+    dt = float(times[1] - times[0]) if times.size > 1 else 1.0
+    Tps = {float(law.packet_period or dt) for law in laws}
+    periods = {float(law.delay.period) for law in laws if law.delay.kind == "sinusoid"}
+    if len(Tps) > 1 or len(periods) > 1:
+        raise UnsupportedError("formations batched in one kernel need one packet period and one delay period; "
+                               f"got {sorted(Tps)} and {sorted(periods)}")
+    Tp = Tps.pop()
+    every = whole_multiple(Tp, dt, "packet_period", "control_dt") if times.size > 1 else 1
+    n_packets = n_steps // max(1, int(round(Tp / dt))) + 2
+    parts = {k: [] for k in ("kind", "col", "off", "accm", "kp", "kd", "group", "deg", "esrc", "edst", "ew", "eoff",
+                             "etau", "eamp", "ephase", "interp", "delivered")}
+    cols, base, lookback = [], 0, 0
+    for b, law in enumerate(laws):
+        form, edges, nn = law.formation, law.edges, law.formation.n + 1
+        delivered = law.loss.sample(n_packets, edges.size, law.rng)  # the order of FormationLaw.start
+        delays = link_delays(law.delay, edges.dst, edges.src, law.rng)
+        cols.append(law.leader_traj(times))
+        g = law.formation.gains
+        parts["kind"].append(np.r_[LEADER, np.full(nn - 1, FOLLOWER)])
+        parts["col"].append(np.full(nn, b))
+        parts["off"].append(form.node_offsets)
+        parts["accm"].append(np.r_[1.0, law._acc_mask[:, 0]])
+        parts["kp"].append(np.tile(g.kp, (nn, 1)))
+        parts["kd"].append(np.tile(g.kd, (nn, 1)))
+        parts["group"].append(np.full(nn, b))
+        parts["deg"].append(law._deg)
+        parts["esrc"].append(base + edges.src)
+        parts["edst"].append(base + edges.dst)
+        parts["ew"].append(edges.w)
+        parts["eoff"].append(form.node_offsets[edges.src])
+        parts["etau"].append(np.broadcast_to(delays.tau0, (edges.size,)))
+        parts["eamp"].append(np.full(edges.size, delays.amplitude if delays.phase is not None else 0.0))
+        parts["ephase"].append(delays.phase if delays.phase is not None else np.zeros(edges.size))
+        parts["interp"].append(np.full(edges.size, law.loss.kind == "none"))
+        parts["delivered"].append(delivered)
+        tau_max = law.delay.max_delay
+        lost = int(max_lookback(delivered)) if law.loss.kind != "none" else 0
+        lookback = max(lookback, int(np.ceil(tau_max / Tp + 1e-9)) + 1 + lost)
+        base += nn
+    a = {k: np.ascontiguousarray(np.concatenate(v)) for k, v in parts.items() if k != "delivered"}
+    order = np.argsort(a["edst"], kind="stable")  # CSR by receiver; each law's edges are already in dst order
+    rp = np.zeros(base + 1, dtype=np.int64)
+    np.cumsum(np.bincount(a["edst"], minlength=base), out=rp[1:])
+    pos, vel, acc = (np.ascontiguousarray(np.stack([c[j] for c in cols], axis=1), dtype=float) for j in range(3))
+    yaw = np.ascontiguousarray(np.stack([np.full(times.size, float(getattr(law.leader_traj, "yaw", 0.0)))
+                                         for law in laws], axis=1))
+    e = {k: np.ascontiguousarray(a[k][order]) for k in ("esrc", "ew", "eoff", "etau", "eamp", "ephase", "interp")}
+    return _Net(kind=a["kind"].astype(np.int64), col=a["col"].astype(np.int64), off=a["off"], accm=a["accm"],
+                kp=a["kp"], kd=a["kd"], group=a["group"].astype(np.int64),
+                lead_slot=np.arange(len(laws), dtype=np.int64), rp=rp, esrc=e["esrc"].astype(np.int64),
+                ew=e["ew"], eoff=e["eoff"], etau=e["etau"], eamp=e["eamp"], ephase=e["ephase"],
+                period=periods.pop() if periods else 1.0, sinus=any(law.delay.kind == "sinusoid" for law in laws),
+                interp=e["interp"].astype(np.bool_),
+                delivered=np.ascontiguousarray(np.concatenate(parts["delivered"], axis=1)[:, order]),
+                deg=a["deg"], every=every, Tp=Tp, depth=lookback + 2, pos=pos, vel=vel, acc=acc, yaw=yaw)
+
+
+class _Run:
+    """Outputs and state of one kernel run; :meth:`advance` runs chunks of steps."""
+
+    def __init__(self, net: _Net, params, pid, x0: np.ndarray, cfg: SimConfig) -> None:
+        n, m = cfg.n_control, x0.shape[0]
+        self.net, self.cfg, self.n = net, cfg, n
+        self.out = {name: np.empty((n + 1, m) + _TAILS[name]) for name in _ARRAYS}
+        self.x = np.array(x0, dtype=float)
+        self.mem = np.zeros((m, 6))
+        self.hist = np.zeros((net.depth, m, 6))
+        self.hist[0] = self.x[:, :6]  # packet 0: the initial states
+        n_groups = int(net.group.max()) + 1
+        self.lead_state = np.zeros((2, max(1, net.lead_slot.size), 6))
+        for g, slot in enumerate(net.lead_slot):
+            if slot >= 0:
+                leaders = np.flatnonzero((net.group == g) & (net.kind == LEADER))
+                self.lead_state[0, slot] = self.x[leaders[0], :6]
+        self.gfail = np.zeros(n_groups, dtype=np.int64)
+        self.fail_step = np.full(m, -1, dtype=np.int64)
+        self.fail_code = np.zeros(m, dtype=np.int64)
+        self.kernel = net_steps_serial if m < SERIAL_BELOW or numba.get_num_threads() == 1 else net_steps
+        self.consts = (constants(params), np.asarray(pid.P, float), np.asarray(pid.D, float),
+                       np.asarray(pid.I, float), _state_bounds(cfg))
+
+    def steps(self, k0: int, k1: int) -> None:
+        net, cfg, o = self.net, self.cfg, self.out
+        c, P, D, Ig, bounds = self.consts
+        self.kernel(k0, k1, self.n, self.x, self.mem, net.kind, net.col, net.off, net.accm, net.kp, net.kd,
+                    net.group, net.lead_slot, net.rp, net.esrc, net.ew, net.eoff, net.etau, net.eamp, net.ephase,
+                    net.period, net.sinus, net.interp, net.delivered, net.deg, self.hist, self.lead_state, net.every,
+                    net.Tp, net.pos, net.vel, net.acc, net.yaw, c, P, D, Ig, bounds, float(cfg.control_dt),
+                    float(cfg.dt), int(cfg.substeps), 1, self.gfail, self.fail_step, self.fail_code,
+                    o["states"], o["pos_ref"], o["vel_ref"], o["force_des"], o["euler_des"], o["thrust"],
+                    o["torque"], o["rotor_speed"])
+
+    def advance(self, progress=None, sink=None, stop=None, stop_on_failure: bool = True):
+        """Run steps 0..n in chunks; returns ``(k_last, interrupted)``: the last stored sample and whether
+        the stop flag ended the run.  Streams finished samples into ``sink`` (``sink.add`` of a view with
+        the SimResult arrays as attributes) between chunks."""
+        k, chunk, sent, last_flush = 0, 8, 0, time.monotonic()
+        while k <= self.n:
+            k1 = min(self.n + 1, k + chunk)
+            t0 = time.perf_counter()
+            self.steps(k, k1)
+            took = time.perf_counter() - t0
+            chunk = max(1, min(FLUSH_SAMPLES, int(chunk * min(4.0, max(0.25, CHUNK_SECONDS / max(took, 1e-6))))))
+            k = k1
+            if stop_on_failure and self.gfail.any():
+                return k, False
+            if sink is not None and (k - sent >= FLUSH_SAMPLES or time.monotonic() - last_flush >= FLUSH_SECONDS
+                                     or k > self.n):
+                sink.add(self.rows(sent, k))
+                sent, last_flush = k, time.monotonic()
+            if progress is not None:
+                progress(min(1.0, k / max(self.n, 1)))
+            if k <= self.n and stop is not None and stop.is_set():
+                if sink is not None and k > sent:
+                    sink.add(self.rows(sent, k))
+                return k - 1, True
+        return self.n, False
+
+    def rows(self, k0: int, k1: int, nodes=slice(None)):
+        times = np.arange(k0, k1) * self.cfg.control_dt
+        return _Rows(times, **{name: self.out[name][k0:k1, nodes] for name in _ARRAYS})
+
+
+@dataclass
+class _Rows:
+    """Samples ``k0 <= k < k1`` as a sink receives them (the SimResult arrays' names)."""
+
+    t: np.ndarray
+    states: np.ndarray
+    pos_ref: np.ndarray
+    vel_ref: np.ndarray
+    force_des: np.ndarray
+    euler_des: np.ndarray
+    thrust: np.ndarray
+    torque: np.ndarray
+    rotor_speed: np.ndarray
+
+
+class _Resumed:
+    """A sink for the reference's redo of a run whose first ``sent`` samples were already streamed: it drops
+    them (and the second ``start``)."""
+
+    def __init__(self, sink, sent: int) -> None:
+        self.sink, self.skip = sink, sent
+
+    def start(self, *args) -> None:
+        pass
+
+    def add(self, samples) -> None:
+        m = samples.t.shape[0]
+        if m <= self.skip:
+            self.skip -= m
+            return
+        k0, self.skip = self.skip, 0
+        self.sink.add(type(samples)(*(getattr(samples, f)[k0:] for f in samples.__dataclass_fields__)))
+
+
+class _Counting:
+    """Wraps a sink and counts the samples it was given."""
+
+    def __init__(self, sink) -> None:
+        self.sink, self.sent = sink, 0
+
+    def add(self, samples) -> None:
+        self.sink.add(samples)
+        self.sent += samples.t.shape[0]
+
+
+def _result(run: _Run, k_last: int, nodes, exit_reason: ExitReason, message: str, independent: bool) -> SimResult:
+    cfg = run.cfg
+    rows = run.rows(0, k_last + 1, nodes)
+    na = rows.states.shape[1]
+    agent_exit = np.full(na, ExitReason.FINISHED.value, dtype=object)
+    agent_t_end = np.full(na, float(run.n * cfg.control_dt))
+    exit_reason, message = _final_exit(exit_reason, message, None, independent, agent_exit, agent_t_end,
+                                       float(k_last * cfg.control_dt), np.ones(na, dtype=bool))
+    return SimResult(**vars(rows), exit_reason=exit_reason, message=message, dt=cfg.dt, control_dt=cfg.control_dt,
+                     agent_exit=agent_exit.astype(str), agent_t_end=agent_t_end)
+
+
+def _interrupted_message(stop, t: float) -> str:
+    return f"interrupted by {stop.reason or 'a stop request'} at t = {t:.4g} s"
+
+
+def simulate_law_fast(params, pid, law, x0: np.ndarray, config: SimConfig | None = None, progress=None, *,
+                      sink=None, stop=None) -> SimResult:
+    """Compiled equivalent of :func:`uavgames.sim.quadsim.simulate_law` (module doc for what is supported)."""
     cfg = config or SimConfig()
-    check_supported(reference, cfg, progress, sink, stop)
+    check_supported(law, cfg)
     x0 = _initial_states(x0)
-    _check_offsets(reference, x0, "the reference")
     n, na = cfg.n_control, x0.shape[0]
     check_budget(n + 1, (na,), n * cfg.substeps, cfg.control_dt, cfg.dt)
     times = np.arange(n + 1) * cfg.control_dt
-    pos, vel, acc, yaw, off = _reference_columns(reference, times, na)
-    if pos is None:
-        return simulate(params, gains, pid, reference, x0, cfg)  # the reference names the shape error
-    k = n + 1
+    spare = copy.deepcopy(law)  # the reference's redo draws the same losses and phases
+    if type(law) is TrackingLaw:
+        _check_offsets(law.reference, x0, "the reference")
+        net = _tracking_net(law, times, na)
+        if net is None:  # the reference names the shape error
+            return simulate_law(params, pid, spare, x0, cfg, progress, sink=sink, stop=stop)
+    else:
+        if x0.shape[0] != law.formation.n + 1:
+            return simulate_law(params, pid, spare, x0, cfg, progress, sink=sink, stop=stop)  # names the error
+        net = _formation_net([law], times, n)
+    if sink is not None:
+        sink.start(na, cfg.dt, cfg.control_dt)
+    counted = _Counting(sink) if sink is not None else None
+    run = _Run(net, params, pid, x0, cfg)
+    k_last, interrupted = run.advance(progress, counted, stop)
+    if run.gfail.any():  # a node failed: the reference's exit handling decides the result
+        done = [0.0]
 
-    def z(*tail):  # every entry is written by the kernel when no agent fails (else the reference answers)
-        return np.empty((k, na) + tail)
+        def monotone(f):  # the progress bar does not go back while the reference catches up
+            done[0] = max(done[0], f)
+            progress(done[0])
 
-    states, pos_ref, vel_ref = z(N_STATE), z(3), z(3)
-    force_des, euler_des, thrust, torque, rotor_speed = z(3), z(3), z(), z(3), z(4)
-    fail_step = np.empty(na, dtype=np.int64)
-    _kernel(x0, pos, vel, acc, yaw, off, _constants(params), gains.kp, gains.kd, np.asarray(pid.P, dtype=float),
-            np.asarray(pid.D, dtype=float), np.asarray(pid.I, dtype=float), _state_bounds(cfg),
-            float(cfg.control_dt), float(cfg.dt), int(cfg.substeps), states, pos_ref, vel_ref, force_des,
-            euler_des, thrust,
-            torque, rotor_speed, fail_step)
-    if np.any(fail_step >= 0):  # an agent failed: the reference's exit handling decides the result
-        return simulate(params, gains, pid, reference, x0, cfg)
-    return SimResult(
-        t=times, states=states, pos_ref=pos_ref, vel_ref=vel_ref, force_des=force_des, euler_des=euler_des, thrust=thrust,
-        torque=torque, rotor_speed=rotor_speed, exit_reason=ExitReason.FINISHED,
-        message=f"reached t_final = {cfg.t_final} s", dt=cfg.dt, control_dt=cfg.control_dt,
-        agent_exit=np.full(na, ExitReason.FINISHED.value).astype(str), agent_t_end=np.full(na, float(n * cfg.control_dt)),
-    )
+        return simulate_law(params, pid, spare, x0, cfg, monotone if progress is not None else None,
+                            sink=_Resumed(sink, counted.sent) if sink is not None else None, stop=stop)
+    if interrupted:
+        return _result(run, k_last, slice(None), ExitReason.INTERRUPTED,
+                       _interrupted_message(stop, k_last * cfg.control_dt), cfg.stop_on == "all")
+    return _result(run, k_last, slice(None), ExitReason.FINISHED, f"reached t_final = {cfg.t_final} s",
+                   cfg.stop_on == "all")
+
+
+def simulate_fast(params, gains, pid, reference, x0: np.ndarray, config: SimConfig | None = None, progress=None, *,
+                  sink=None, stop=None) -> SimResult:
+    """Compiled equivalent of :func:`uavgames.sim.quadsim.simulate` (trackers on ``reference``)."""
+    cfg = config or SimConfig()
+    law = TrackingLaw(reference, gains, params)
+    check_supported(law, cfg)
+    x0 = _initial_states(x0)
+    _check_offsets(reference, x0, "the reference")
+    return simulate_law_fast(params, pid, law, x0, cfg, progress, sink=sink, stop=stop)
+
+
+def simulate_many_fast(params, pid, laws: list, x0s: list, config: SimConfig) -> list[SimResult]:
+    """Independent formations (one :class:`FormationLaw` and (N_b + 1, 12) initial state each) in one kernel;
+    a formation that fails is redone by the numpy reference.  Returns one SimResult per formation, each equal
+    to ``simulate_law(params, pid, law, x0, config)``."""
+    cfg = config
+    for law in laws:
+        check_supported(law, cfg)
+    x0s = [_initial_states(x) for x in x0s]
+    n = cfg.n_control
+    sizes = [x.shape[0] for x in x0s]
+    check_budget(n + 1, (sum(sizes),), n * cfg.substeps, cfg.control_dt, cfg.dt)
+    spares = [copy.deepcopy(law) for law in laws]
+    for law, x in zip(laws, x0s):
+        if x.shape[0] != law.formation.n + 1:
+            raise UnsupportedError(f"formation of {law.formation.n} followers needs {law.formation.n + 1} initial "
+                                   f"states (leader first); got {x.shape[0]}")
+    times = np.arange(n + 1) * cfg.control_dt
+    run = _Run(_formation_net(laws, times, n), params, pid, np.concatenate(x0s), cfg)
+    run.advance(stop_on_failure=False)
+    out, base = [], 0
+    for b, m in enumerate(sizes):
+        if run.gfail[b]:
+            out.append(simulate_law(params, pid, spares[b], x0s[b], cfg))
+        else:
+            out.append(_result(run, n, slice(base, base + m), ExitReason.FINISHED,
+                               f"reached t_final = {cfg.t_final} s", cfg.stop_on == "all"))
+        base += m
+    return out
 
 
 def compile_kernel() -> float:
-    """Compile (or load from the cache) the kernel with a one-agent, one-step run; returns the seconds it took."""
-    import time
-
+    """Compile (or load from the cache) both kernels with a one-step run; returns the seconds it took."""
+    from uavgames.control.attitude import AttitudePID
+    from uavgames.control.backstepping import BacksteppingGains
     from uavgames.control.trajectory import Hover
-    from uavgames.sim.laws import OffsetReference
+    from uavgames.models.quadrotor import QuadrotorParams
 
     t0 = time.perf_counter()
-    x0 = np.zeros((1, N_STATE))
-    x0[0, 2] = 1.0
-    simulate_fast(QuadrotorParams(), BacksteppingGains(), AttitudePID(), OffsetReference(Hover(), np.zeros((1, 3))),
-                  x0, SimConfig(t_final=0.002))
+    x0 = np.zeros((SERIAL_BELOW, N_STATE))
+    x0[:, 2] = 1.0
+    for m in (1, SERIAL_BELOW):
+        simulate_fast(QuadrotorParams(), BacksteppingGains(), AttitudePID(), OffsetReference(Hover(), np.zeros((m, 3))),
+                      x0[:m], SimConfig(t_final=0.002))
     return time.perf_counter() - t0
