@@ -121,16 +121,23 @@ class _Block:
     copies: int = 1
 
 
-def _blocks(A0: FloatArray, A1: FloatArray) -> list[_Block]:
+def _blocks(A0: FloatArray, A1: FloatArray, strong: bool = False) -> list[_Block]:
     """Split ``(A0, A1)`` into decoupled diagonal blocks (connected components of the
     sparsity pattern); identical blocks are kept once with a copy count.
 
     The roots of a block-diagonal system are the union of the blocks' roots,
-    so each block is analysed alone (e.g. the three axes of ``J^c``).
+    so each block is analysed alone (e.g. the three axes of ``J^c``).  With
+    ``strong=True`` the blocks are the strongly connected components of the
+    directed pattern: a permutation makes ``A0`` and ``A1`` block triangular
+    with these diagonal blocks, so ``det Delta`` is still the product of the
+    blocks' (roots, crossings and ``rho((j w I - A0)^-1 A1)`` are the blocks'),
+    though the off-diagonal coupling is not zero (see :mod:`uavgames.delay._structure`).
     """
     pat = (A0 != 0) | (A1 != 0)
-    pat = pat | pat.T
-    ncomp, labels = connected_components(csr_matrix(pat), directed=False)
+    if strong:
+        ncomp, labels = connected_components(csr_matrix(pat), directed=True, connection="strong")
+    else:
+        ncomp, labels = connected_components(csr_matrix(pat | pat.T), directed=False)
     out: dict[tuple, _Block] = {}
     for c in range(ncomp):
         idx = np.flatnonzero(labels == c)

@@ -29,12 +29,13 @@ from uavgames.delay._common import (
     ComplexArray,
     FloatArray,
     _as_real_scalar,
-    _blocks,
     _pair,
 )
+from uavgames.delay._scalar import pair_rho0, pair_sup
+from uavgames.delay._structure import _abscissa, _parts, _sigma_min, check_method
 from uavgames.delay.stability import _tol
 from uavgames.errors import ParameterError, ShapeError
-from uavgames.linalg.checks import as_square, spectral_abscissa
+from uavgames.linalg.checks import as_square
 
 __all__ = ["sup_rho", "SupRhoResult", "beta_max_delay_independent", "BetaMaxResult"]
 
@@ -132,6 +133,26 @@ class _Sweep:
     def rho(self, w: float) -> float:
         mu = self.eig(w)
         return float(np.max(np.abs(mu))) if mu.size else 0.0
+
+
+class _PairSweep:
+    """``rho(w) = max_i |mu_i| / |j w - lam_i|`` of a commuting pair factor, with its sup in closed form."""
+
+    def __init__(self, lam: ComplexArray, mu: ComplexArray) -> None:
+        self.lam, self.mu = lam, mu
+        self.r = int(np.count_nonzero(mu))
+
+    def omega_hi(self) -> float:
+        return 1.05 * (float(np.max(np.abs(self.lam))) + float(np.max(np.abs(self.mu)))) + 1e-12
+
+    def rho(self, w: float) -> float:
+        d = np.abs(1j * w - self.lam)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            v = np.where(self.mu == 0, 0.0, np.abs(self.mu) / d)
+        return float(np.max(v))
+
+    def sup(self, lo: float, hi: float) -> tuple[float, float]:
+        return pair_sup(self.lam, self.mu, lo, hi)
 
 
 def _grid(w_lo: float, w_hi: float, n_grid: int) -> FloatArray:
@@ -249,6 +270,7 @@ def sup_rho(
     n_grid: int = 400,
     omega_min: float | None = None,
     omega_max: float | None = None,
+    method: str = "auto",
 ) -> SupRhoResult:
     """Theorem 3's test: ``sup_{w > 0} rho((j w I - J)^-1 beta J)`` and its verdict.
 
@@ -273,6 +295,14 @@ def sup_rho(
         Default ``omega_max = 1.05 (||A0|| + ||beta A1||)`` (beyond it
         ``rho < 1`` is guaranteed) and ``omega_min = 1e-6 omega_max``.  Below
         ``omega_min`` the ``w -> 0`` limit ``rho(A0^-1 beta A1)`` is used.
+        With ``method='auto'`` the norms are those of the factors of
+        :mod:`uavgames.delay._structure` (1.05 (|lam| + |mu|) for a commuting pair).
+    method : {'auto', 'general'}, default 'auto'
+        ``'auto'``: the radius of a block-triangular ``(j w I - A0)^-1 A1`` is the largest of its
+        diagonal blocks', so the strongly connected components and the commuting eigenvalue
+        pairs of :mod:`uavgames.delay._structure` are treated one by one, a pair in closed form
+        (``sup_w |mu| / |j w - lam|`` at ``w = Im lam``); ``'general'``: the connected blocks,
+        each swept (the reference path).
 
     Returns
     -------
@@ -286,22 +316,30 @@ def sup_rho(
     if n_grid < 8:
         raise ParameterError("n_grid must be at least 8")
     A1b = beta * base
-    blocks = _blocks(A0, A1b)
-    if A1 is None:
-        sweeps: list = [_CommutingSweep(b.A0, beta) for b in blocks]
-    else:
-        sweeps = [_Sweep(b.A0, b.A1, distributed=False) for b in blocks]
+    method = check_method(method)
+    parts = _parts(A0, A1b, method)
+    sweeps: list = []
+    for p in parts:
+        if p.kind == "pair":
+            sweeps.append(_PairSweep(p.lam, p.mu))
+        elif A1 is None:
+            sweeps.append(_CommutingSweep(p.A0, beta))
+        else:
+            sweeps.append(_Sweep(p.A0, p.A1, distributed=False))
     lo, hi = _omega_range(sweeps, omega_min, omega_max)
     pos_max, w_peak = 0.0, 0.0
     for sw in sweeps:
-        v, w = _sup_over_omega(sw, lo, hi, n_grid)
+        v, w = sw.sup(lo, hi) if isinstance(sw, _PairSweep) else _sup_over_omega(sw, lo, hi, n_grid)
         if v > pos_max:
             pos_max, w_peak = v, w
-    lim0 = abs(beta) if A1 is None else _rho_at_zero(A0, A1b)  # (-J)^-1 beta J = -beta I
-    a0_h = spectral_abscissa(A0) < -_tol(A0, None, 0.0, False)
+    if A1 is None:
+        lim0 = abs(beta)  # (-J)^-1 beta J = -beta I
+    else:  # rho(A0^-1 A1) is the largest over the factors (block triangular)
+        lim0 = max(pair_rho0(p.lam, p.mu) if p.kind == "pair" else _rho_at_zero(p.A0, p.A1) for p in parts)
+    a0_h = _abscissa(A0) < -_tol(A0, None, 0.0, False)
     tol_sum = _tol(A0, A1b, 0.0, False)
-    a_sum = spectral_abscissa(A0 + A1b)
-    sing_sum = bool(np.linalg.svd(A0 + A1b, compute_uv=False)[-1] <= tol_sum)
+    a_sum = _abscissa(A0 + A1b)
+    sing_sum = bool(_sigma_min(A0 + A1b) <= tol_sum)
     sum_h = a_sum < -tol_sum and not sing_sum
     sum_marg = not sum_h and a_sum <= tol_sum
     if lim0 >= pos_max:
@@ -385,7 +423,7 @@ def beta_max_delay_independent(
     """
     A0 = as_square("J", J)
     base = None if A1 is None else _pair(A0, A1)[1]
-    if spectral_abscissa(A0) >= -_tol(A0, None, 0.0, False):
+    if _abscissa(A0) >= -_tol(A0, None, 0.0, False):
         return BetaMaxResult(0.0, math.inf, 0.0, False, False, "none (J is not Hurwitz)")
     r = sup_rho(A0, 1.0, A1=base, n_grid=n_grid)
     rho_star = r.sup_rho

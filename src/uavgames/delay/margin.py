@@ -17,11 +17,12 @@ import scipy.linalg as sla
 from numpy.typing import ArrayLike
 from scipy.optimize import minimize_scalar
 
-from uavgames.delay._common import ComplexArray, FloatArray, _blocks, _pair
+from uavgames.delay._common import ComplexArray, FloatArray, _pair
+from uavgames.delay._scalar import pair_crossings
+from uavgames.delay._structure import _abscissa, _norm2, _Part, _parts, _sigma_min, check_method
 from uavgames.delay.frequency import _grid, _omega_range, _Sweep
 from uavgames.delay.roots import _Char, _contour_moments, characteristic_roots
 from uavgames.delay.stability import _tol
-from uavgames.linalg.checks import spectral_abscissa
 
 __all__ = ["delay_margin", "DelayMarginResult", "MARGINAL_MODULUS"]
 
@@ -58,6 +59,9 @@ class DelayMarginResult:
         (``Delta(0) = -(A0 + A1)`` does not depend on ``tau``), distributed
         ``det(A0 + tau A1) = 0`` identically in ``tau``; "singular" means
         ``sigma_min <= `` the axis tolerance.  The margin is then 0.
+    paths : tuple of str
+        Per decoupled factor of ``det Delta``, how its crossings were found:
+        ``'closed-form'`` (a commuting eigenvalue pair, retarded) or ``'sweep'``.
     """
 
     tau: float
@@ -71,6 +75,7 @@ class DelayMarginResult:
     distributed: bool
     message: str
     zero_root_for_every_tau: bool = False
+    paths: tuple[str, ...] = ()
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -264,13 +269,13 @@ def _zero_root_for_every_tau(A0: FloatArray, A1: FloatArray, dist: bool) -> bool
     """
     if not dist:
         tol = _tol(A0, A1, 0.0, False)
-        return bool(np.linalg.svd(A0 + A1, compute_uv=False)[-1] <= tol)
-    n1 = float(np.linalg.norm(A1, 2))
-    t = max(1.0, float(np.linalg.norm(A0, 2))) / n1 if n1 > 0 else 1.0
+        return bool(_sigma_min(A0 + A1) <= tol)
+    n1 = _norm2(A1)
+    t = max(1.0, _norm2(A0)) / n1 if n1 > 0 else 1.0
     for k in range(A0.shape[0] + 1):
         tau = k * t
         tol = _tol(A0, A1, tau, True)
-        if np.linalg.svd(A0 + tau * A1, compute_uv=False)[-1] > tol:
+        if _sigma_min(A0 + tau * A1) > tol:
             return False
     return True
 
@@ -281,9 +286,9 @@ def _at_zero(A0: FloatArray, A1: FloatArray, dist: bool) -> DelayMarginResult | 
     every = _zero_root_for_every_tau(A0, A1, dist)
     what = "A0" if dist else "A0 + A1"
     M0 = A0 if dist else A0 + A1  # the system at tau = 0 is x' = M0 x
-    a_zero = spectral_abscissa(M0)
+    a_zero = _abscissa(M0)
     tol = _tol(A0, A1, 0.0, dist)
-    singular = every or bool(np.linalg.svd(M0, compute_uv=False)[-1] <= tol)  # as stability_at at tau = 0
+    singular = every or bool(_sigma_min(M0) <= tol)  # as stability_at at tau = 0
     if a_zero > tol:
         return DelayMarginResult(
             0.0, math.nan, False, False, (), None, None, "unstable-at-zero", dist,
@@ -301,8 +306,8 @@ def _at_zero(A0: FloatArray, A1: FloatArray, dist: bool) -> DelayMarginResult | 
 
 
 
-def _alpha(A0: FloatArray, A1: FloatArray, tau: float, distributed: bool) -> float:
-    r = characteristic_roots(A0, A1, tau, distributed, count=2)
+def _alpha(A0: FloatArray, A1: FloatArray, tau: float, distributed: bool, method: str = "auto") -> float:
+    r = characteristic_roots(A0, A1, tau, distributed, count=2, method=method)
     return float(np.max(r.roots.real))
 
 
@@ -315,6 +320,7 @@ def delay_margin(
     omega_min: float | None = None,
     omega_max: float | None = None,
     verify: bool = True,
+    method: str = "auto",
 ) -> DelayMarginResult:
     """Smallest delay ``tau >= 0`` at which a characteristic root reaches the imaginary axis.
 
@@ -358,70 +364,111 @@ def delay_margin(
     """
     A0m, A1m = _pair(A0, A1)
     dist = bool(distributed)
+    method = check_method(method)
     at_zero = _at_zero(A0m, A1m, dist)
     if at_zero is not None:
         return at_zero
-    blocks = _blocks(A0m, A1m)
-    sweeps = [_Sweep(b.A0, b.A1, dist) for b in blocks]
-    lo, hi = _omega_range(sweeps, omega_min, omega_max)
-    ws = _grid(lo, hi, n_grid)
-    cands, note = _crossing_candidates(A0m, A1m, dist, sweeps, ws)
+    parts = _parts(A0m, A1m, method)
+    cands, note, (lo, hi), paths = _crossing_candidates(parts, dist, n_grid, omega_min, omega_max)
     if not cands:
         return DelayMarginResult(
             math.inf, math.nan, True, True, (), None, None, "frequency-sweep", dist,
             f"no imaginary-axis crossing for w in [{lo:.3g}, {hi:.3g}] rad/s: stable for every tau >= 0" + note,
+            paths=paths,
         )
     tau_s, w_s = cands[0]
-    method = "frequency-sweep"
+    how, method = method, "frequency-sweep"
     vb = va = None
     if verify:
-        vb = _alpha(A0m, A1m, tau_s * (1 - 2e-3), dist) < 0
+        vb = _alpha(A0m, A1m, tau_s * (1 - 2e-3), dist, how) < 0
         if not vb:
-            tau_s, w_s, method = _scan_margin(A0m, A1m, dist, tau_s, w_s, method)
-            vb = _alpha(A0m, A1m, tau_s * (1 - 2e-3), dist) < 0
-        va = _alpha(A0m, A1m, tau_s * (1 + 2e-3), dist) > 0
+            tau_s, w_s, method = _scan_margin(A0m, A1m, dist, tau_s, w_s, method, how)
+            vb = _alpha(A0m, A1m, tau_s * (1 - 2e-3), dist, how) < 0
+        va = _alpha(A0m, A1m, tau_s * (1 + 2e-3), dist, how) > 0
     msg = (f"first crossing at tau = {tau_s:.6g} s, w = {w_s:.6g} rad/s"
            + ("" if va is None or va else " (the root touches the axis and returns: no change of stability there)")
            + note)
     return DelayMarginResult(
-        float(tau_s), float(w_s), True, False, tuple(cands), vb, va, method, dist, msg,
+        float(tau_s), float(w_s), True, False, tuple(cands), vb, va, method, dist, msg, paths=paths,
     )
 
 
 def _crossing_candidates(
-    A0m: FloatArray, A1m: FloatArray, dist: bool, sweeps: list[_Sweep], ws: FloatArray
-) -> tuple[list[tuple[float, float]], str]:
-    """Every crossing ``(tau, omega)`` found by the sweeps (and, distributed, through ``s = 0``),
-    sorted, the smallest ones polished; and the note on unresolved (marginal) brackets."""
-    cands: list[tuple[float, float]] = []
+    parts: list[_Part], dist: bool, n_grid: int, omega_min: float | None, omega_max: float | None
+) -> tuple[list[tuple[float, float]], str, tuple[float, float], tuple[str, ...]]:
+    """Every crossing ``(tau, omega)`` of the factors of ``det Delta`` (and, distributed, through
+    ``s = 0``), sorted, the smallest ones polished on the factor they belong to; the note on
+    unresolved (marginal) brackets; the frequency range searched; how each factor was searched.
+
+    A commuting pair (retarded) has its crossings in closed form (:mod:`uavgames.delay._scalar`),
+    exact; any other factor is swept on its own log grid of ``n_grid`` frequencies.
+    """
+    cands: list[tuple[float, float, int]] = []  # (tau, omega, part index; -1: exact)
     marginal: list[float] = []
-    for sw in sweeps:
-        found, marg = _unit_crossings(sw, ws)
+    paths: list[str] = []
+    los, his = [], []
+    for k, p in enumerate(parts):
+        if p.kind == "pair" and not dist:
+            paths.append("closed-form")
+            # the default range of a sweep of this factor: below 1e-6 of its bound a crossing is
+            # not resolved above rounding (e.g. mu = lam real, where |mu|^2 - lam^2 is rounding)
+            w_lo = 1e-6 * _PairRange(p).omega_hi() if omega_min is None else omega_min
+            for t, w in pair_crossings(p.lam, p.mu):
+                if w >= w_lo and (omega_max is None or w <= omega_max):
+                    cands.append((t, w, -1))
+            continue
+        paths.append("sweep")
+        sw = _Sweep(p.A0, p.A1, dist)
+        lo, hi = _omega_range([sw], omega_min, omega_max)
+        los.append(lo)
+        his.append(hi)
+        found, marg = _unit_crossings(sw, _grid(lo, hi, n_grid))
         marginal.extend(marg)
         for w, mu in found:
             th = float(np.angle(mu)) % (2 * np.pi)
-            cands.append((th / w, w))
+            cands.append((th / w, w, k))
+        if dist:
+            # real roots through s = 0: det(A0 + tau A1) = 0, tau > 0
+            with np.errstate(all="ignore"):
+                gev = sla.eigvals(p.A0, -p.A1)
+            for t in gev:
+                if np.isfinite(t) and abs(t.imag) <= 1e-9 * (1 + abs(t)) and t.real > 0:
+                    cands.append((float(t.real), 0.0, -1))
     note = ""
     if marginal:
         note = (f"; {len(marginal)} unresolved near-unit-modulus bracket(s) at w <= {max(marginal):.3g} rad/s "
                 f"(|mu| within {MARGINAL_MODULUS:g} of 1, rounding level: a boundary case) were not counted")
-    if dist:
-        # real roots through s = 0: det(A0 + tau A1) = 0, tau > 0
-        with np.errstate(all="ignore"):
-            gev = sla.eigvals(A0m, -A1m)
-        for t in gev:
-            if np.isfinite(t) and abs(t.imag) <= 1e-9 * (1 + abs(t)) and t.real > 0:
-                cands.append((float(t.real), 0.0))
-    cands = sorted(set(cands))
-    if cands:
+    if not los:
+        lo, hi = _omega_range([_PairRange(p) for p in parts], omega_min, omega_max)
+        los, his = [lo], [hi]
+    rng = (min(los), max(his))
+    seen: dict[tuple[float, float], int] = {}
+    for t, w, k in cands:
+        seen.setdefault((t, w), k)
+    srt = sorted(seen)
+    out: list[tuple[float, float]] = []
+    if srt:
         # polish the candidates that can be the smallest (the rest are only estimates, to ~1e-4)
-        near = [c for c in cands if c[0] <= 1.02 * cands[0][0]][:8]
-        cands = sorted([_polish_crossing(A0m, A1m, dist, t, w) for t, w in near] + cands[len(near):])
-    return cands, note
+        near = [c for c in srt if c[0] <= 1.02 * srt[0][0]][:8]
+        for t, w in near:
+            k = seen[(t, w)]
+            out.append((t, w) if k < 0 else _polish_crossing(parts[k].A0, parts[k].A1, dist, t, w))
+        out = sorted(out + srt[len(near):])
+    return out, note, rng, tuple(paths)
+
+
+class _PairRange:
+    """The default frequency range of a pair factor (for the message when nothing was swept)."""
+
+    def __init__(self, p: _Part) -> None:
+        self.w = 1.05 * (float(np.max(np.abs(p.lam), initial=0.0)) + float(np.max(np.abs(p.mu), initial=0.0)))
+
+    def omega_hi(self) -> float:
+        return self.w + 1e-12
 
 
 def _scan_margin(
-    A0m: FloatArray, A1m: FloatArray, dist: bool, tau_s: float, w_s: float, method: str
+    A0m: FloatArray, A1m: FloatArray, dist: bool, tau_s: float, w_s: float, method: str, how: str = "auto"
 ) -> tuple[float, float, str]:
     """A crossing was missed: scan the rightmost root on ``[0, tau_s]`` and bisect.
 
@@ -430,16 +477,16 @@ def _scan_margin(
     ts = np.linspace(0.0, tau_s, 41)[1:]
     prev = 0.0
     for t in ts:
-        if _alpha(A0m, A1m, float(t), dist) >= 0:
+        if _alpha(A0m, A1m, float(t), dist, how) >= 0:
             a, b = prev, float(t)
             for _ in range(40):
                 m = 0.5 * (a + b)
-                if _alpha(A0m, A1m, m, dist) >= 0:
+                if _alpha(A0m, A1m, m, dist, how) >= 0:
                     b = m
                 else:
                     a = m
             tau_s, w_s, method = b, math.nan, "scan"
-            r = characteristic_roots(A0m, A1m, b, dist, count=2).roots
+            r = characteristic_roots(A0m, A1m, b, dist, count=2, method=how).roots
             w_s = float(abs(r[0].imag))
             break
         prev = float(t)

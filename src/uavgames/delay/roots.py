@@ -41,11 +41,13 @@ from uavgames.delay._common import (
     _EPS,
     ComplexArray,
     FloatArray,
-    _blocks,
     _pair,
     _sorted_desc,
     validate_tau,
 )
+from uavgames.delay._cheb import clencurt, cheb, dphi1, phi1  # noqa: F401 (cheb, clencurt: re-exported)
+from uavgames.delay._scalar import pair_roots
+from uavgames.delay._structure import _parts, check_method
 from uavgames.errors import ConvergenceError, ParameterError
 
 __all__ = [
@@ -60,70 +62,6 @@ __all__ = [
 _ACCEPT_RESIDUAL = 1e-9
 #: Largest collocation matrix (rows) that characteristic_roots builds per block.
 MAX_COLLOCATION_SIZE = 4000
-
-
-# =============================================================================
-# Chebyshev collocation helpers
-# =============================================================================
-_SERIES_RADIUS = 0.5
-_SERIES_TERMS = 30
-# g(z)  = sum_{k>=0} (-z)^k / (k+1)!
-_G_COEF = np.array([(-1.0) ** k / math.factorial(k + 1) for k in range(_SERIES_TERMS)])
-# g'(z) = sum_{k>=1} (-1)^k k z^(k-1) / (k+1)!
-_DG_COEF = np.array([(-1.0) ** k * k / math.factorial(k + 1) for k in range(1, _SERIES_TERMS)])
-
-
-def cheb(M: int) -> tuple[np.ndarray, np.ndarray]:
-    """Nodes ``x`` (descending, ``x[0] = 1``, ``x[M] = -1``) and differentiation matrix ``D``, shape (M+1, M+1)."""
-    if M < 1:
-        raise ValueError("cheb needs M >= 1")
-    k = np.arange(M + 1)
-    x = np.cos(np.pi * k / M)
-    c = np.ones(M + 1)
-    c[0] = c[M] = 2.0
-    c = c * (-1.0) ** k
-    X = np.tile(x, (M + 1, 1)).T
-    dX = X - X.T
-    D = np.outer(c, 1.0 / c) / (dX + np.eye(M + 1))
-    D = D - np.diag(D.sum(axis=1))
-    return x, D
-
-
-def clencurt(M: int) -> np.ndarray:
-    """Clenshaw-Curtis weights on the nodes of :func:`cheb` for the interval [-1, 1], shape (M+1,)."""
-    if M < 1:
-        raise ValueError("clencurt needs M >= 1")
-    theta = np.pi * np.arange(M + 1) / M
-    w = np.zeros(M + 1)
-    ii = np.arange(1, M)
-    v = np.ones(M - 1)
-    if M % 2 == 0:
-        w[0] = w[M] = 1.0 / (M * M - 1)
-        for k in range(1, M // 2):
-            v = v - 2.0 * np.cos(2 * k * theta[ii]) / (4 * k * k - 1)
-        v = v - np.cos(M * theta[ii]) / (M * M - 1)
-    else:
-        w[0] = w[M] = 1.0 / (M * M)
-        for k in range(1, (M - 1) // 2 + 1):
-            v = v - 2.0 * np.cos(2 * k * theta[ii]) / (4 * k * k - 1)
-    w[ii] = 2.0 * v / M
-    return w
-
-
-def phi1(z: complex) -> complex:
-    """``(1 - exp(-z)) / z``, with value 1 at ``z = 0``."""
-    z = complex(z)
-    if abs(z) < _SERIES_RADIUS:
-        return complex(np.polyval(_G_COEF[::-1], z))
-    return complex(-np.expm1(-z) / z)
-
-
-def dphi1(z: complex) -> complex:
-    """Derivative of :func:`phi1`: ``(exp(-z) (1 + z) - 1) / z^2``, value -1/2 at ``z = 0``."""
-    z = complex(z)
-    if abs(z) < _SERIES_RADIUS:
-        return complex(np.polyval(_DG_COEF[::-1], z))
-    return complex((np.exp(-z) * (1.0 + z) - 1.0) / (z * z))
 
 
 # =============================================================================
@@ -424,7 +362,11 @@ class RootsResult:
 
     ``roots`` are sorted by real part, descending, repeated by multiplicity;
     ``nodes`` is the number of Chebyshev intervals M of the last level per
-    block; ``residuals`` are ``sigma_min(Delta(s)) / (|s| + ||A0|| + |c(s)| ||A1||)``.
+    collocated block (``(0,)`` when none was collocated); ``residuals`` are
+    ``sigma_min(Delta(s)) / (|s| + ||A0|| + |c(s)| ||A1||)``, with ``method='auto'``
+    of the decoupled factor of ``det Delta`` that holds the root; ``paths`` says,
+    per factor, how its roots were found (``'closed-form'``: Lambert W;
+    ``'collocation'``).
     """
 
     roots: ComplexArray
@@ -434,6 +376,7 @@ class RootsResult:
     dropped: int
     tau: float
     distributed: bool
+    paths: tuple[str, ...] = ()
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -482,10 +425,12 @@ def characteristic_roots(
     *,
     max_nodes: int = 120,
     rtol: float = 1e-7,
+    method: str = "auto",
 ) -> RootsResult:
     """Rightmost characteristic roots with diagnostics; see :func:`rightmost_roots`."""
     A0m, A1m = _pair(A0, A1)
     tau = validate_tau(tau)
+    method = check_method(method)
     if not isinstance(count, (int, np.integer)) or isinstance(count, bool) or count < 1:
         raise ParameterError(f"count must be a positive integer, got {count!r}")
     count = int(count)
@@ -495,20 +440,37 @@ def characteristic_roots(
         ch = _Char(A0m, A1m, 0.0, distributed)
         res = np.array([ch.rel_residual(z) for z in ev])
         return RootsResult(ev, (0,), res, True, 0, 0.0, bool(distributed))
-    allroots: list[complex] = []
+    found: list[tuple[complex, int]] = []  # (root, index of its part)
+    chars: list[_Char] = []
     nodes: list[int] = []
+    paths: list[str] = []
     conv = True
     dropped = 0
-    for b in _blocks(A0m, A1m):
-        top, M, ok, d = _block_roots(b.A0, b.A1, tau, bool(distributed), count, max_nodes, rtol)
-        allroots.extend(list(top) * b.copies)
-        nodes.append(M)
-        conv = conv and ok
-        dropped += d
-    roots = _sorted_desc(allroots)[:count]
-    ch = _Char(A0m, A1m, tau, bool(distributed))
-    res = np.array([ch.rel_residual(z) for z in roots])
-    return RootsResult(roots, tuple(nodes), res, bool(conv), dropped, tau, bool(distributed))
+    for p in _parts(A0m, A1m, method):
+        chars.append(_Char(p.A0, p.A1, tau, bool(distributed)))
+        top = None
+        if p.kind == "pair" and not distributed:
+            r = pair_roots(p.lam, p.mu, tau, count)
+            top = None if r is None else _sorted_desc(r)[:count]
+            if top is not None:
+                paths.append("closed-form")
+        if top is None:
+            top, M, ok, d = _block_roots(p.A0, p.A1, tau, bool(distributed), count, max_nodes, rtol)
+            nodes.append(M)
+            paths.append("collocation")
+            conv = conv and ok
+            dropped += d
+        found.extend((z, len(chars) - 1) for z in list(top) * p.copies)
+    z = np.array([f[0] for f in found], dtype=complex)
+    order = np.lexsort((-z.imag, -np.round(z.real, 10)))[:count] if z.size else np.zeros(0, int)
+    roots = z[order]
+    if method == "general":
+        ch = _Char(A0m, A1m, tau, bool(distributed))
+        res = np.array([ch.rel_residual(r) for r in roots])
+    else:  # the residual in the decoupled factor of det Delta that holds the root
+        res = np.array([chars[found[i][1]].rel_residual(complex(z[i])) for i in order])
+    return RootsResult(roots, tuple(nodes) if nodes else (0,), res, bool(conv), dropped, tau, bool(distributed),
+                       tuple(paths))
 
 
 def rightmost_roots(
@@ -520,6 +482,7 @@ def rightmost_roots(
     *,
     max_nodes: int = 120,
     rtol: float = 1e-7,
+    method: str = "auto",
 ) -> ComplexArray:
     """Rightmost characteristic roots of a linear delay system.
 
@@ -538,6 +501,15 @@ def rightmost_roots(
     until the refined rightmost roots agree to ``rtol`` between two levels.
     Decoupled diagonal blocks (e.g. the three axes of ``J^c``) are solved
     separately.  ``tau = 0`` gives ``eig(A0 + A1)`` (``eig(A0)`` if distributed).
+
+    ``method='auto'`` (default) first uses the structure (:mod:`uavgames.delay._structure`):
+    the strongly connected components of the pattern of ``A0 | A1`` (``det Delta`` is the
+    product of theirs), and within each, a simultaneous real Schur triangularisation when
+    ``Q^T A1 Q`` is block triangular (``A1`` commuting with ``A0``, e.g. the seed form
+    ``A1 = beta A0``); each commuting 1 x 1 / 2 x 2 pair ``(lam, mu)`` then has the roots
+    ``lam + W_k(mu tau e^{-lam tau}) / tau`` (Lambert W, retarded only); the remaining
+    blocks are collocated as above.  ``method='general'`` is the reference path: only the
+    decoupled (connected) blocks, all collocated.
 
     Parameters
     ----------
@@ -563,7 +535,7 @@ def rightmost_roots(
     ConvergenceError
         The roots did not settle within ``max_nodes`` collocation intervals.
     """
-    r = characteristic_roots(A0, A1, tau, distributed, count, max_nodes=max_nodes, rtol=rtol)
+    r = characteristic_roots(A0, A1, tau, distributed, count, max_nodes=max_nodes, rtol=rtol, method=method)
     if not r.converged:
         raise ConvergenceError(
             f"the rightmost roots did not settle with up to {max(r.nodes)} Chebyshev intervals; "

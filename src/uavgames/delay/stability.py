@@ -59,6 +59,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from uavgames.delay._common import ComplexArray, FloatArray, _pair, validate_tau
+from uavgames.delay._structure import _norm2, _sigma_min
 from uavgames.delay.roots import rightmost_roots
 
 __all__ = ["Stability", "StabilityResult", "stability_at", "axis_tolerance", "classify_abscissa", "AXIS_RTOL"]
@@ -80,8 +81,8 @@ class Stability(Enum):
 def _scale(A0: FloatArray, A1: FloatArray | None, tau: float, distributed: bool) -> float:
     """``max(1, ||A0||_2 + w ||A1||_2)`` (``w = 1`` retarded, ``tau`` distributed; no ``A1``: ``||A0||``)."""
     w = tau if distributed else 1.0
-    n1 = 0.0 if A1 is None else float(np.linalg.norm(A1, 2))
-    return max(1.0, float(np.linalg.norm(A0, 2)) + w * n1)
+    n1 = 0.0 if A1 is None else _norm2(A1)
+    return max(1.0, _norm2(A0) + w * n1)
 
 
 def _tol(A0: FloatArray, A1: FloatArray | None, tau: float, distributed: bool) -> float:
@@ -115,7 +116,7 @@ def classify_abscissa(abscissa: float, tol: float) -> Stability:
 def _zero_is_root(A0: FloatArray, A1: FloatArray, tau: float, distributed: bool, tol: float) -> bool:
     """``sigma_min(Delta(0)) <= tol``: ``Delta(0) = -(A0 + A1)``, distributed ``-(A0 + tau A1)``."""
     D0 = A0 + (tau if distributed else 1.0) * A1
-    return bool(np.linalg.svd(D0, compute_uv=False)[-1] <= tol)
+    return bool(_sigma_min(D0) <= tol)
 
 
 @dataclass(frozen=True)
@@ -176,6 +177,7 @@ def stability_at(
     count: int = 6,
     max_nodes: int = 120,
     rtol: float = 1e-7,
+    method: str = "auto",
 ) -> StabilityResult:
     """Stable, marginal or unstable at the delay ``tau``, with the stated axis tolerance.
 
@@ -195,7 +197,7 @@ def stability_at(
     tau : float
         Delay [s], ``>= 0``.
     distributed : bool, default False
-    count, max_nodes, rtol
+    count, max_nodes, rtol, method
         Passed to :func:`~uavgames.delay.rightmost_roots` (the roots are the same as its).
 
     Returns
@@ -210,7 +212,7 @@ def stability_at(
     A0m, A1m = _pair(A0, A1)
     tau = validate_tau(tau)
     dist = bool(distributed)
-    roots = rightmost_roots(A0m, A1m, tau, dist, count, max_nodes=max_nodes, rtol=rtol)
+    roots = rightmost_roots(A0m, A1m, tau, dist, count, max_nodes=max_nodes, rtol=rtol, method=method)
     tol = _tol(A0m, A1m, tau, dist)
     zero = _zero_is_root(A0m, A1m, tau, dist, tol)
     alpha = float(np.max(roots.real)) if roots.size else -math.inf
