@@ -73,7 +73,8 @@ def test_scenario_run_received_states_are_the_simulated_states_tau_earlier(monke
     """The scenario on the simulator (tau shortened to 0.3 s, 1.2 s run): at each control step what
     each link delivers is the simulator's recorded state of the sender 0.3 s before (a whole number
     of control steps, so no interpolation)."""
-    scn = load_scenario(SCENARIO, ["links.delay.tau=0.3", "sim.t_final=1.2", "seed_form.enabled=false"])
+    scn = load_scenario(SCENARIO, ["links.delay.tau=0.3", "sim.t_final=1.2", "seed_form.enabled=false",
+                                   "sim.engine=reference"])  # the spy watches the numpy LinkBuffer
     seen = _spy(monkeypatch)
     res = run(scn)
     sim = res.sim

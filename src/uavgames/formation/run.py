@@ -19,7 +19,7 @@ from uavgames.models.layout import POS, VEL
 from uavgames.report.figures import formation_figures
 from uavgames.sim.guard import LogFactory, StopSignal
 from uavgames.sim.metrics import formation_metrics, tracking_metrics
-from uavgames.sim.quadsim import simulate_law
+from uavgames.sim.fast import simulate_engine
 from uavgames.single.run import TrackingRun, write_sim_files
 
 __all__ = ["FormationRun", "run", "write", "seed_form_run"]
@@ -60,7 +60,7 @@ def run(scn, progress: Progress | None = None, *, stop: StopSignal | None = None
     quadrotors' samples into ``log(names)`` when given and ending as ``interrupted`` when ``stop`` is set."""
     b = scn.to_domain()
     sink = log(list(b.names)) if log is not None else None
-    res = simulate_law(b.params, b.pid, b.law, b.x0, b.config, progress=progress, sink=sink, stop=stop)
+    res = simulate_engine(scn.sim.engine, b.params, b.pid, b.law, b.x0, b.config, progress, sink=sink, stop=stop)
     metrics = {**tracking_metrics(res, weight=b.params.weight), **formation_metrics(res)}
     dde = None
     if scn.seed_form.enabled and not (stop is not None and stop.is_set()):

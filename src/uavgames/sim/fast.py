@@ -40,7 +40,7 @@ from uavgames.sim.quadsim import simulate_law
 from uavgames.sim.result import ExitReason, SimResult
 
 __all__ = ["check_supported", "compile_kernel", "simulate_fast", "simulate_law_fast", "simulate_many_fast",
-           "SERIAL_BELOW"]
+           "simulate_engine", "ENGINES", "SERIAL_BELOW"]
 
 #: networks with fewer nodes than this run the serial kernel (a parallel region per step costs more there)
 SERIAL_BELOW = 64
@@ -402,6 +402,30 @@ def simulate_many_fast(params, pid, laws: list, x0s: list, config: SimConfig) ->
                                f"reached t_final = {cfg.t_final} s", cfg.stop_on == "all"))
         base += m
     return out
+
+
+ENGINES = ("auto", "fast", "reference")
+
+
+def simulate_engine(engine: str, params, pid, law, x0: np.ndarray, config: SimConfig | None = None, progress=None,
+                    *, sink=None, stop=None) -> SimResult:
+    """:func:`simulate_law_fast` or the numpy :func:`~uavgames.sim.quadsim.simulate_law`, by ``engine``:
+    ``"fast"`` (unsupported: :class:`UnsupportedError`), ``"reference"``, or ``"auto"`` (fast where
+    :func:`check_supported` passes, else the reference)."""
+    cfg = config or SimConfig()
+    if engine not in ENGINES:
+        raise UnsupportedError(f"engine must be one of {', '.join(ENGINES)}; got {engine!r}")
+    if type(law) is TrackingLaw:
+        _check_offsets(law.reference, _initial_states(x0), "the reference")
+    if engine != "reference":
+        try:
+            check_supported(law, cfg)
+        except UnsupportedError:
+            if engine == "fast":
+                raise
+        else:
+            return simulate_law_fast(params, pid, law, x0, cfg, progress, sink=sink, stop=stop)
+    return simulate_law(params, pid, law, x0, cfg, progress, sink=sink, stop=stop)
 
 
 def compile_kernel() -> float:

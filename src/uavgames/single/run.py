@@ -12,7 +12,8 @@ from uavgames.io.mcaplog import log_path, write_mcap
 from uavgames.report.figures import tracking_figures
 from uavgames.sim.guard import LogFactory, StopSignal
 from uavgames.sim.metrics import tracking_metrics
-from uavgames.sim.quadsim import simulate
+from uavgames.sim.fast import simulate_engine
+from uavgames.sim.laws import TrackingLaw
 from uavgames.sim.result import SimResult
 from uavgames.single.build import Built
 
@@ -36,7 +37,8 @@ def run(scn, progress: Progress | None = None, *, stop: StopSignal | None = None
     ending as ``interrupted`` when ``stop`` is set)."""
     b = scn.to_domain()
     sink = log(None) if log is not None else None
-    res = simulate(b.params, b.gains, b.pid, b.reference, b.x0, b.config, progress=progress, sink=sink, stop=stop)
+    law = TrackingLaw(b.reference, b.gains, b.params)
+    res = simulate_engine(scn.sim.engine, b.params, b.pid, law, b.x0, b.config, progress, sink=sink, stop=stop)
     metrics = tracking_metrics(res, t_traj_end=b.trajectory.t_end, weight=b.params.weight)
     return TrackingRun(scn, res.exit_reason, res.message, metrics, sim=res, built=b)
 

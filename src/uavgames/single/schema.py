@@ -101,6 +101,16 @@ class SimSettings(Model):
     control_dt: PosFloat = 0.002
     integrator: Literal["rk4", "euler"] = "rk4"
     inner_loop: Literal["pid", "ideal"] = "pid"
+    #: ``auto``: the compiled fast path (uavgames.sim.fast) where it runs the configuration (rk4, pid inner
+    #: loop), else the numpy reference; ``fast``: the fast path or an error; ``reference``: numpy
+    engine: Literal["auto", "fast", "reference"] = "auto"
+
+    @model_validator(mode="after")
+    def _engine(self) -> "SimSettings":
+        if self.engine == "fast" and (self.integrator != "rk4" or self.inner_loop != "pid"):
+            raise ValueError(f"sim.engine: fast runs integrator rk4 with inner_loop pid, not {self.integrator} "
+                             f"with {self.inner_loop}; use sim.engine: auto or reference")
+        return self
 
 
 class SingleScenario(ScenarioHeader):
