@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-import logging
-
 import pytest
-from distributed import Client, LocalCluster
+from distributed import Client
 
 from sweep.fakekind import FAKE_KINDS, SEED_FIELD, RegisterFakeKinds
 from uavgames.core import registry
 from uavgames.sweep import spec as spec_mod
+from uavgames.sweep.run import local_cluster
 
 
 @pytest.fixture
@@ -23,8 +22,7 @@ def fake_kinds(monkeypatch):
 @pytest.fixture(scope="session")
 def cluster():
     """Two worker processes, one thread each, no dashboard; the fake kinds registered on every worker."""
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
-                      silence_logs=logging.ERROR) as c:
+    with local_cluster(2) as c:
         with Client(c, set_as_default=False) as client:
             client.register_plugin(RegisterFakeKinds())
         yield c

@@ -40,6 +40,7 @@ class FakeScenario(ScenarioHeader):
     delay_s: NonNegFloat = 0.0
     seed: NonNegInt = 0
     fail: Bool = False
+    crash: Bool = False
 
 
 @dataclass(frozen=True, eq=False)
@@ -49,6 +50,8 @@ class FakeResult(RunResult):
 
 def run(scn, progress=None) -> FakeResult:
     time.sleep(scn.delay_s)
+    if scn.crash:
+        os._exit(3)  # the worker process dies
     if scn.fail:
         raise ParameterError(f"fake failure at x = {scn.x}")
     noise = float(np.random.default_rng(scn.seed).normal())

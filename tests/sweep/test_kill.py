@@ -8,11 +8,14 @@ import signal
 import threading
 import time
 
+import dask
 import psutil
-from distributed import Client, LocalCluster
+import pytest
+from distributed import Client
 
 from sweep.fakekind import RegisterFakeKinds, fake_source
-from uavgames.sweep.run import run_sweep
+from uavgames.errors import SchedulerError
+from uavgames.sweep.run import local_cluster, run_sweep
 from uavgames.sweep.spec import build_spec
 
 N_POINTS = 16
@@ -29,8 +32,7 @@ def _wait(cond, timeout: float, what: str) -> None:
 def test_killed_worker_tasks_are_retried_and_the_table_completes(tmp_path, fake_kinds):
     spec = build_spec(fake_source(tmp_path, delay_s=DELAY_S), [f"x={','.join(str(i) for i in range(N_POINTS))}"])
     out = tmp_path / "o"
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
-                      silence_logs=logging.CRITICAL) as cluster, Client(cluster, set_as_default=False) as client:
+    with local_cluster(2, silence_logs=logging.CRITICAL) as cluster, Client(cluster, set_as_default=False) as client:
         client.register_plugin(RegisterFakeKinds())
         pids = client.run(os.getpid)  # worker address -> pid
         result: dict = {}
@@ -62,3 +64,16 @@ def test_killed_worker_tasks_are_retried_and_the_table_completes(tmp_path, fake_
     assert set(table.column("exit_reason").to_pylist()) == {"done"}
     by = table.column("worker_pid").to_pylist()
     assert any(by[i] != victim for i in in_flight)  # the task killed with its worker ran again elsewhere
+
+
+def test_a_task_that_keeps_killing_workers_is_a_named_error(tmp_path, fake_kinds):
+    spec = build_spec(fake_source(tmp_path), ["crash=false,true"])
+    with dask.config.set({"distributed.scheduler.allowed-failures": 0}), \
+            local_cluster(1, silence_logs=logging.CRITICAL) as cluster, Client(cluster, set_as_default=False) as client:
+        client.register_plugin(RegisterFakeKinds())
+        with pytest.raises(SchedulerError, match="died too often.*rerun the same command"):
+            run_sweep(spec, tmp_path / "o", client=client, batch_size=1)
+    from uavgames.sweep.store import SweepStore
+
+    with SweepStore(tmp_path / "o") as store:  # the row that finished is kept
+        assert store.done_keys() <= {spec.points[0].key}

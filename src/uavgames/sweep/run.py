@@ -23,14 +23,15 @@ from pathlib import Path
 from typing import Callable, Iterator
 
 import pyarrow as pa
-from distributed import Client, LocalCluster, as_completed
+from distributed import Client, KilledWorker, LocalCluster, as_completed
 
 from uavgames.errors import ParameterError, SchedulerError
 from uavgames.sweep.spec import Point, SweepSpec
 from uavgames.sweep.store import SweepStore
 from uavgames.sweep.tasks import ERROR_EXIT, run_batch
 
-__all__ = ["run_sweep", "connect", "SweepOutcome", "RETRIES", "SCHEDULER_TIMEOUT_S", "batches", "MAX_AUTO_BATCH"]
+__all__ = ["run_sweep", "connect", "local_cluster", "SweepOutcome", "RETRIES", "SCHEDULER_TIMEOUT_S", "batches",
+           "MAX_AUTO_BATCH"]
 
 #: times a task that raised is tried again (a task on a worker that died is rescheduled by the scheduler)
 RETRIES = 3
@@ -63,14 +64,20 @@ class SweepOutcome:
     timings: dict = field(default_factory=dict)
 
 
+def local_cluster(workers: int, silence_logs: int = logging.ERROR) -> LocalCluster:
+    """The embedded cluster: ``workers`` processes of one thread, no dashboard; the scheduler's small HTTP
+    server (health checks) on a free port of 127.0.0.1, so two clusters never compete for port 8787."""
+    return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
+                        scheduler_kwargs={"dashboard_address": "127.0.0.1:0"}, silence_logs=silence_logs)
+
+
 @contextmanager
 def connect(scheduler: str | None = None, workers: int = 2) -> Iterator[Client]:
     """A client of an embedded ``LocalCluster`` (``scheduler=None``) or of the scheduler at ``scheduler``."""
     if scheduler is None:
         if workers < 1:
             raise ParameterError(f"--workers must be at least 1, got {workers}")
-        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
-                               silence_logs=logging.ERROR)
+        cluster = local_cluster(workers)
         try:
             with Client(cluster, set_as_default=False) as client:
                 yield client
@@ -116,7 +123,12 @@ def _run_tasks(client: Client, spec: SweepSpec, store: SweepStore, todo: list[li
     total, done, errors = len(spec.points), done0, 0
     try:
         for fut in as_completed(list(futures), loop=client.loop):
-            records = fut.result()  # a task that failed after its retries raises its exception here
+            try:
+                records = fut.result()  # a task that failed after its retries raises its exception here
+            except KilledWorker as exc:
+                raise SchedulerError(f"a sweep task was on workers that died too often ({exc}); "
+                                     "is a run out of memory or crashing its process? The finished rows are kept: "
+                                     "rerun the same command to resume") from None
             batch = futures.pop(fut)
             store.write_part(spec, batch, records)
             done += len(batch)
