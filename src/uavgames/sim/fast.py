@@ -34,10 +34,11 @@ from uavgames.models.layout import N_STATE
 from uavgames.sim.compiled import constants
 from uavgames.sim.guard import FLUSH_SAMPLES, FLUSH_SECONDS, check_budget
 from uavgames.sim.laws import OffsetReference, TrackingLaw
-from uavgames.sim.network import FOLLOWER, LEADER, REFERENCE, max_lookback, net_steps, net_steps_serial
+from uavgames.sim.network import (FOLLOWER, LEADER, MET_COUNT, MET_LAST, MET_MARK, MET_MAX, MET_SUM_SQ, MET_THRUST,
+                                  MET_TILT, MET_WINDOW, N_MET, REFERENCE, max_lookback, net_steps, net_steps_serial)
 from uavgames.sim.quadsim import SimConfig, _check_offsets, _final_exit, _initial_states, _state_bounds
 from uavgames.sim.quadsim import simulate_law
-from uavgames.sim.result import ExitReason, SimResult
+from uavgames.sim.result import ExitReason, RunningMetrics, SimResult
 
 __all__ = ["check_supported", "compile_kernel", "simulate_fast", "simulate_law_fast", "simulate_many_fast",
            "simulate_engine", "ENGINES", "SERIAL_BELOW"]
@@ -155,6 +156,7 @@ def _formation_net(laws: list, times: np.ndarray, n_steps: int) -> _Net:
         form, edges, nn = law.formation, law.edges, law.formation.n + 1
         delivered = law.loss.sample(n_packets, edges.size, law.rng)  # the order of FormationLaw.start
         delays = link_delays(law.delay, edges.dst, edges.src, law.rng)
+        law.delivered = delivered  # as start() leaves it: the run's delivery mask, for its readers
         cols.append(law.leader_traj(times))
         g = law.formation.gains
         parts["kind"].append(np.r_[LEADER, np.full(nn - 1, FOLLOWER)])
@@ -202,7 +204,13 @@ class _Run:
     def __init__(self, net: _Net, params, pid, x0: np.ndarray, cfg: SimConfig) -> None:
         n, m = cfg.n_control, x0.shape[0]
         self.net, self.cfg, self.n = net, cfg, n
-        self.out = {name: np.empty((n + 1, m) + _TAILS[name]) for name in _ARRAYS}
+        self.every = cfg.sample_every
+        self.out = {name: np.empty((cfg.n_samples, m) + _TAILS[name]) for name in _ARRAYS}
+        self.mets = np.zeros((m, N_MET))
+        times = np.arange(n + 1) * cfg.control_dt
+        self.k_window = int(np.argmax(times >= times[-1] - cfg.hover_window))  # first step of the hover window
+        self.k_mark = int(np.searchsorted(times, cfg.t_mark)) if cfg.t_mark is not None and times[-1] >= cfg.t_mark \
+            else -1
         self.x = np.array(x0, dtype=float)
         self.mem = np.zeros((m, 6))
         self.hist = np.zeros((net.depth, m, 6))
@@ -227,7 +235,8 @@ class _Run:
                     net.group, net.lead_slot, net.rp, net.esrc, net.ew, net.eoff, net.etau, net.eamp, net.ephase,
                     net.period, net.sinus, net.interp, net.delivered, net.deg, self.hist, self.lead_state, net.every,
                     net.Tp, net.pos, net.vel, net.acc, net.yaw, c, P, D, Ig, bounds, float(cfg.control_dt),
-                    float(cfg.dt), int(cfg.substeps), 1, self.gfail, self.fail_step, self.fail_code,
+                    float(cfg.dt), int(cfg.substeps), self.every, self.mets, self.k_window, self.k_mark,
+                    self.gfail, self.fail_step, self.fail_code,
                     o["states"], o["pos_ref"], o["vel_ref"], o["force_des"], o["euler_des"], o["thrust"],
                     o["torque"], o["rotor_speed"])
 
@@ -245,21 +254,36 @@ class _Run:
             k = k1
             if stop_on_failure and self.gfail.any():
                 return k, False
-            if sink is not None and (k - sent >= FLUSH_SAMPLES or time.monotonic() - last_flush >= FLUSH_SECONDS
-                                     or k > self.n):
-                sink.add(self.rows(sent, k))
-                sent, last_flush = k, time.monotonic()
+            done = self.stored(k)
+            if sink is not None and done > sent and (done - sent >= FLUSH_SAMPLES or k > self.n
+                                                     or time.monotonic() - last_flush >= FLUSH_SECONDS):
+                sink.add(self.rows(sent, done))
+                sent, last_flush = done, time.monotonic()
             if progress is not None:
                 progress(min(1.0, k / max(self.n, 1)))
             if k <= self.n and stop is not None and stop.is_set():
-                if sink is not None and k > sent:
-                    sink.add(self.rows(sent, k))
+                if sink is not None and done > sent:
+                    sink.add(self.rows(sent, done))
                 return k - 1, True
         return self.n, False
 
-    def rows(self, k0: int, k1: int, nodes=slice(None)):
-        times = np.arange(k0, k1) * self.cfg.control_dt
-        return _Rows(times, **{name: self.out[name][k0:k1, nodes] for name in _ARRAYS})
+    def stored(self, k: int) -> int:
+        """Stored samples among the control steps before ``k``."""
+        return (k + self.every - 1) // self.every if self.every else 0
+
+    def rows(self, r0: int, r1: int, nodes=slice(None)):
+        """Stored samples ``r0 <= r < r1`` (of steps ``r * sample_every``)."""
+        times = np.arange(r0, r1) * (self.every * self.cfg.control_dt)
+        return _Rows(times, **{name: self.out[name][r0:r1, nodes] for name in _ARRAYS})
+
+    def running(self, nodes=slice(None)) -> RunningMetrics:
+        m = self.mets[nodes]
+        mark = m[:, MET_MARK] if self.k_mark >= 0 else np.full(m.shape[0], np.nan)
+        return RunningMetrics(sum_sq_err=m[:, MET_SUM_SQ].copy(), max_err=m[:, MET_MAX].copy(),
+                              last_err=m[:, MET_LAST].copy(), max_tilt=m[:, MET_TILT].copy(),
+                              window_thrust=m[:, MET_THRUST].copy(), window_count=m[:, MET_WINDOW].copy(),
+                              err_at_mark=mark.copy(), count=m[:, MET_COUNT].copy(),
+                              hover_window=float(self.cfg.hover_window), t_mark=self.cfg.t_mark)
 
 
 @dataclass
@@ -309,14 +333,15 @@ class _Counting:
 
 def _result(run: _Run, k_last: int, nodes, exit_reason: ExitReason, message: str, independent: bool) -> SimResult:
     cfg = run.cfg
-    rows = run.rows(0, k_last + 1, nodes)
+    rows = run.rows(0, run.stored(k_last + 1), nodes)
     na = rows.states.shape[1]
     agent_exit = np.full(na, ExitReason.FINISHED.value, dtype=object)
     agent_t_end = np.full(na, float(run.n * cfg.control_dt))
     exit_reason, message = _final_exit(exit_reason, message, None, independent, agent_exit, agent_t_end,
                                        float(k_last * cfg.control_dt), np.ones(na, dtype=bool))
     return SimResult(**vars(rows), exit_reason=exit_reason, message=message, dt=cfg.dt, control_dt=cfg.control_dt,
-                     agent_exit=agent_exit.astype(str), agent_t_end=agent_t_end)
+                     agent_exit=agent_exit.astype(str), agent_t_end=agent_t_end, sample_every=run.every,
+                     running=run.running(nodes), t_last=float(k_last * cfg.control_dt))
 
 
 def _interrupted_message(stop, t: float) -> str:

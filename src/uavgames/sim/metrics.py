@@ -4,7 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from uavgames.sim.result import ExitReason, SimResult
+from uavgames.errors import ParameterError
+from uavgames.sim.result import ExitReason, RunningMetrics, SimResult
+
+#: default of ``hover_window`` [s]: the seed scenarios hover at their end point for the last 2 s
+HOVER_WINDOW = 2.0
 
 
 def _per_agent(err: np.ndarray, valid: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -16,8 +20,61 @@ def _per_agent(err: np.ndarray, valid: np.ndarray) -> tuple[np.ndarray, np.ndarr
     return rms, mx, final
 
 
+def running_from_samples(result: SimResult, *, hover_window: float = HOVER_WINDOW,
+                         t_mark: float | None = None) -> RunningMetrics:
+    """The :class:`RunningMetrics` of a result that stores every control period (the reference's way to
+    report what the compiled kernel accumulates; used before decimating)."""
+    if result.sample_every != 1:
+        raise ParameterError("running_from_samples needs every control period stored (sample_every 1)")
+    err = np.linalg.norm(result.position_error, axis=-1)
+    valid = result.valid
+    t = result.t
+    tilt = np.maximum(np.abs(result.euler[..., 0]), np.abs(result.euler[..., 1]))
+    window = (t >= t[-1] - hover_window)[:, None] & valid
+    mark = np.full(err.shape[1], np.nan)
+    if t_mark is not None and t[-1] >= t_mark:
+        mark = err[int(np.searchsorted(t, t_mark))]
+    return RunningMetrics(
+        sum_sq_err=np.sum(np.where(valid, err**2, 0.0), axis=0), max_err=np.max(np.where(valid, err, 0.0), axis=0),
+        last_err=_per_agent(err, valid)[2], max_tilt=np.max(np.where(valid, tilt, 0.0), axis=0),
+        window_thrust=np.sum(np.where(window, result.thrust, 0.0), axis=0),
+        window_count=np.sum(window, axis=0).astype(float), err_at_mark=mark, count=valid.sum(axis=0).astype(float),
+        hover_window=float(hover_window), t_mark=t_mark)
+
+
+def _running(result: SimResult, hover_window: float, t_mark: float | None) -> RunningMetrics:
+    r = result.running
+    if r.hover_window != hover_window or (t_mark is not None and r.t_mark != t_mark):
+        raise ParameterError(f"this run kept its running metrics for hover_window {r.hover_window} s and t_mark "
+                             f"{r.t_mark}; asked for {hover_window} and {t_mark}: rerun with those in SimConfig, "
+                             "or store every sample (sim.sample_dt = control_dt)")
+    return r
+
+
+def _tracking_from_running(result: SimResult, r: RunningMetrics, weight, t_traj_end) -> dict:
+    rms = np.sqrt(r.sum_sq_err / np.maximum(r.count, 1))
+    finished = result.agent_exit == ExitReason.FINISHED.value
+    out = {
+        "rms_position_error_m": float(np.max(rms)),
+        "max_position_error_m": float(np.max(r.max_err)),
+        "final_position_error_m": float(np.max(r.last_err)),
+        "t_end_s": float(result.t_last),
+        "n_agents": int(rms.size),
+        "n_finished": int(np.sum(finished)),
+    }
+    use = finished if finished.any() else np.ones(rms.size, dtype=bool)
+    if np.sum(r.window_count[use]) > 0:
+        out["hover_thrust_N"] = float(np.sum(r.window_thrust[use]) / np.sum(r.window_count[use]))
+    out["max_tilt_deg"] = float(np.degrees(np.max(r.max_tilt)))
+    if weight is not None:
+        out["weight_N"] = float(weight)
+    if t_traj_end is not None and result.t_last >= t_traj_end and np.all(np.isfinite(r.err_at_mark)):
+        out["position_error_at_trajectory_end_m"] = float(np.max(r.err_at_mark))
+    return out
+
+
 def tracking_metrics(result: SimResult, *, t_traj_end: float | None = None, weight: float | None = None,
-                     hover_window: float = 2.0) -> dict[str, float]:
+                     hover_window: float = HOVER_WINDOW) -> dict[str, float]:
     """Tracking metrics of a run (worst agent where there are several).
 
     Only each agent's own samples count (``result.valid``): an agent frozen
@@ -45,6 +102,8 @@ def tracking_metrics(result: SimResult, *, t_traj_end: float | None = None, weig
         window), ``max_tilt_deg``, ``t_end_s``, ``n_agents``, ``n_finished``, and
         the optional keys.
     """
+    if result.sample_every != 1:  # decimated or no samples: the running metrics over every control period
+        return _tracking_from_running(result, _running(result, hover_window, t_traj_end), weight, t_traj_end)
     err = np.linalg.norm(result.position_error, axis=-1)  # (K, N)
     t = result.t
     valid = result.valid  # samples of each agent's own run (frozen agents excluded)
@@ -86,8 +145,12 @@ def formation_metrics(result: SimResult) -> dict:
         ``worst_rms_formation_error_m``, ``worst_final_formation_error_m`` and
         ``leader_rms_tracking_error_m``.
     """
-    err = np.linalg.norm(result.position_error, axis=-1)  # (K, N+1)
-    rms, mx, final = _per_agent(err, result.valid)
+    if result.sample_every != 1:
+        r = result.running
+        rms, mx, final = np.sqrt(r.sum_sq_err / np.maximum(r.count, 1)), r.max_err, r.last_err
+    else:
+        err = np.linalg.norm(result.position_error, axis=-1)  # (K, N+1)
+        rms, mx, final = _per_agent(err, result.valid)
     return {
         "rms_formation_error_m": rms[1:].tolist(),
         "max_formation_error_m": mx[1:].tolist(),

@@ -33,12 +33,16 @@ import numba
 from uavgames.sim.compiled import (C_D, C_G, C_HOVER_DEN, C_K, C_LK, C_MASS, C_MIN_FZ, C_OMEGA_H, C_OMEGA_MAX,
                                    C_WEIGHT, axpy, deriv, rk4_end, wrap)
 
-__all__ = ["FAIL_FORCE", "FAIL_COMMAND", "FAIL_STATE", "REFERENCE", "FOLLOWER", "LEADER", "max_lookback", "net_steps",
-           "net_steps_serial"]
+__all__ = ["MET_SUM_SQ", "MET_MAX", "MET_LAST", "MET_TILT", "MET_THRUST", "MET_WINDOW", "MET_MARK", "MET_COUNT",
+           "N_MET", "FAIL_FORCE", "FAIL_COMMAND", "FAIL_STATE", "REFERENCE", "FOLLOWER", "LEADER", "max_lookback",
+           "net_steps", "net_steps_serial"]
 
 #: node kinds: a reference tracker, a formation follower, a formation leader (a reference node whose state
 #: the group's followers log as their target)
 REFERENCE, FOLLOWER, LEADER = 0, 1, 2
+#: columns of the running metrics ``mets``
+MET_SUM_SQ, MET_MAX, MET_LAST, MET_TILT, MET_THRUST, MET_WINDOW, MET_MARK, MET_COUNT = range(8)
+N_MET = 8
 #: failure codes in ``fail_code`` (0: none)
 FAIL_FORCE, FAIL_COMMAND, FAIL_STATE = 1, 2, 3
 _TWO_PI = 2.0 * math.pi
@@ -48,12 +52,16 @@ def _net_steps(k0, k1, n, x, mem, kind, col, off, accm, kp, kd, group, lead_slot
                rp, esrc, ew, eoff, etau, eamp, ephase, period, sinus, interp, delivered, deg,
                hist, lead_state, every, Tp,
                pos, vel, acc, yaw, c, P, D, Ig, bounds, Tc, dt, ns, store_every,
+               mets, k_window, k_mark,
                gfail, fail_step, fail_code,
                o_states, o_pos_ref, o_vel_ref, o_force, o_euler, o_thrust, o_torque, o_rotor):
     """Control steps ``k0 <= k < k1`` of every node (see the module doc); ``n`` is the last step of the run.
 
     State ``x`` (M, 12) and memory ``mem`` (M, 6: PID integrals, previous desired Euler angles) are
-    updated in place; samples ``k % store_every == 0`` go to row ``k // store_every`` of the outputs."""
+    updated in place; samples ``k % store_every == 0`` go to row ``k // store_every`` of the outputs
+    (``store_every`` 0: none).  ``mets`` (M, 8) accumulates every step's running metrics (columns
+    ``MET_*``: sum of squared and max position errors, the last error, max tilt, thrust sum and count from
+    step ``k_window`` on, the error at step ``k_mark``, the number of steps)."""
     depth = hist.shape[0]
     h = 0.5 * dt
     h6 = dt / 6.0
@@ -62,8 +70,8 @@ def _net_steps(k0, k1, n, x, mem, kind, col, off, accm, kp, kd, group, lead_slot
         t = k * Tc
         last = k // every  # newest packet sent
         cur = k % 2
-        store = k % store_every == 0
-        row = k // store_every
+        store = store_every > 0 and k % store_every == 0
+        row = k // store_every if store_every > 0 else 0
         for i in numba.prange(x.shape[0]):
             g = group[i]
             if gfail[g]:
@@ -190,6 +198,19 @@ def _net_steps(k0, k1, n, x, mem, kind, col, off, accm, kp, kd, group, lead_slot
                     and math.isfinite(w2) and math.isfinite(w3) and math.isfinite(w4)):
                 fail_step[i], fail_code[i], gfail[g] = k, FAIL_COMMAND, 1
                 continue
+            # running metrics of step k (sim.metrics.tracking_metrics' formulas on the sample of step k)
+            ex, ey, ez = rx - px, ry - py, rz - pz
+            err = math.sqrt(ex * ex + ey * ey + ez * ez)
+            mets[i, MET_SUM_SQ] += err * err
+            mets[i, MET_MAX] = max(mets[i, MET_MAX], err)
+            mets[i, MET_LAST] = err
+            mets[i, MET_TILT] = max(mets[i, MET_TILT], max(abs(x[i, 6]), abs(x[i, 7])))
+            if k >= k_window:
+                mets[i, MET_THRUST] += mu
+                mets[i, MET_WINDOW] += 1.0
+            if k == k_mark:
+                mets[i, MET_MARK] = err
+            mets[i, MET_COUNT] += 1.0
             if k == n:
                 continue
             xs = (x[i, 0], x[i, 1], x[i, 2], x[i, 3], x[i, 4], x[i, 5],

@@ -17,6 +17,7 @@ path.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from dataclasses import dataclass
@@ -69,6 +70,16 @@ class SimConfig:
         Carlo, sweeps): a failed agent is frozen at its last state with its
         last commands held, the others run on, and ``SimResult.agent_exit``
         tells each one's fate.
+    sample_dt : float, "none" or None
+        Store a sample every ``sample_dt`` seconds (a whole multiple of ``control_dt`` that divides
+        ``t_final``; checked); None: every control period; ``"none"``: no time series, metrics only.
+        The controller and integrator run at their own rates whatever it is, and the metrics
+        (:attr:`SimResult.running`) cover every control period.
+    hover_window : float
+        The running metrics' thrust average covers the last ``hover_window`` seconds of the run.
+    t_mark : float or None
+        The running metrics record the position error at the first control period at or after it (the
+        trajectory's end, for ``position_error_at_trajectory_end_m``).
     """
 
     t_final: float = 40.0
@@ -81,6 +92,9 @@ class SimConfig:
     rate_bound: float = 1e3
     attitude_limit: float = float(np.pi / 2 - 1e-3)
     stop_on: str = "any"
+    sample_dt: float | str | None = None
+    hover_window: float = 2.0
+    t_mark: float | None = None
 
     def __post_init__(self) -> None:
         for name in ("t_final", "dt", "control_dt"):
@@ -100,11 +114,36 @@ class SimConfig:
             raise ValueError(f"stop_on must be 'any' or 'all', got {self.stop_on!r}")
         if self.inner_loop not in ("pid", "ideal"):
             raise ValueError(f"inner_loop must be 'pid' or 'ideal', got {self.inner_loop!r}")
+        if isinstance(self.sample_dt, str) and self.sample_dt != "none":
+            raise RateError(f"sample_dt must be a time in seconds, 'none' or None; got {self.sample_dt!r}")
+        if self.sample_dt is not None and self.sample_dt != "none":
+            if not (np.isfinite(self.sample_dt) and self.sample_dt > 0):
+                raise RateError(f"sample_dt must be a positive finite time in seconds, got {self.sample_dt!r}")
+            every = whole_multiple(self.sample_dt, self.control_dt, "sample_dt", "control_dt")
+            if self.n_control % every:
+                raise RateError(f"t_final = {self.t_final} s is not a whole number of sample periods "
+                                f"({self.sample_dt} s): the last sample must be the run's end; use a sample_dt "
+                                f"that divides t_final")
 
     @property
     def substeps(self) -> int:
         """Integration steps per control period."""
         return int(round(self.control_dt / self.dt))
+
+    @property
+    def sample_every(self) -> int:
+        """Control periods per stored sample (0: none stored)."""
+        if self.sample_dt is None:
+            return 1
+        if self.sample_dt == "none":
+            return 0
+        return int(round(float(self.sample_dt) / self.control_dt))
+
+    @property
+    def n_samples(self) -> int:
+        """Stored samples of a run that reaches t_final."""
+        every = self.sample_every
+        return self.n_control // every + 1 if every else 0
 
     @property
     def n_control(self) -> int:
@@ -241,6 +280,8 @@ def _run(
     hover_force = np.array([0.0, 0.0, params.weight])
     times = np.arange(n + 1) * Tc
     law.start(times, batch)
+    if sink is not None and cfg.sample_every != 1:
+        sink = _Decimated(sink, cfg.sample_every)
     if sink is not None:
         sink.start(math.prod(batch), cfg.dt, cfg.control_dt)
     stream = _Streamer(sink, buf)
@@ -371,11 +412,44 @@ def _run(
     exit_reason, message = _final_exit(exit_reason, message, first_failure, independent, agent_exit, agent_t_end,
                                        float(times[max(k_last, 0)]), alive)
     out = buf.truncate(k_last + 1)
-    return SimResult(
+    return decimate(SimResult(
         **vars(out),  # the time series, one buffer per SimResult array field
         exit_reason=exit_reason, message=message, dt=cfg.dt, control_dt=cfg.control_dt,
         agent_exit=np.atleast_1d(agent_exit).astype(str), agent_t_end=np.atleast_1d(agent_t_end),
-    )
+    ), cfg)
+
+
+def decimate(result: SimResult, cfg: SimConfig) -> SimResult:
+    """``result`` (every control period stored) with only every ``cfg.sample_every``-th sample kept and its
+    running metrics computed from all of them; unchanged when every sample is to be kept."""
+    every = cfg.sample_every
+    if every == 1:
+        return result
+    from uavgames.sim.metrics import running_from_samples
+
+    running = running_from_samples(result, hover_window=cfg.hover_window, t_mark=cfg.t_mark)
+    keep = slice(0, 0) if every == 0 else slice(0, None, every)
+    arrays = {f: getattr(result, f)[keep] for f in _Buffers.__dataclass_fields__}
+    return dataclasses.replace(result, **arrays, sample_every=every, running=running, t_last=float(result.t[-1]))
+
+
+class _Decimated:
+    """A sink that receives every ``every``-th sample of the blocks it is given (none for ``every`` 0)."""
+
+    def __init__(self, sink: SampleSink, every: int) -> None:
+        self.sink, self.every, self.seen = sink, every, 0
+
+    def start(self, *args) -> None:
+        self.sink.start(*args)
+
+    def add(self, samples) -> None:
+        m = samples.t.shape[0]
+        if self.every:
+            first = (-self.seen) % self.every
+            if first < m:
+                keep = slice(first, None, self.every)
+                self.sink.add(type(samples)(*(getattr(samples, f)[keep] for f in samples.__dataclass_fields__)))
+        self.seen += m
 
 
 def _final_exit(exit_reason: ExitReason, message: str, first_failure, independent: bool, agent_exit: np.ndarray,

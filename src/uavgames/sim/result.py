@@ -21,6 +21,29 @@ class ExitReason(str, Enum):
 
 
 @dataclass(frozen=True, eq=False)
+class RunningMetrics:
+    """Per-agent sums over *every* control period of a run, kept while it proceeds, so that its metrics do
+    not depend on how many samples were stored (``SimConfig.sample_dt``).  All (N,) arrays.
+
+    ``sum_sq_err``, ``max_err``, ``last_err``: of the position error ``|pos_ref - pos|`` (sum of squares, max,
+    the last step's); ``max_tilt``: max of ``max(|phi|, |theta|)`` [rad]; ``window_thrust``, ``window_count``:
+    sum and number of the applied thrusts in the last ``hover_window`` seconds of the planned run;
+    ``err_at_mark``: the error at the first step at or after ``t_mark`` (NaN if none); ``count``: steps.
+    """
+
+    sum_sq_err: np.ndarray
+    max_err: np.ndarray
+    last_err: np.ndarray
+    max_tilt: np.ndarray
+    window_thrust: np.ndarray
+    window_count: np.ndarray
+    err_at_mark: np.ndarray
+    count: np.ndarray
+    hover_window: float
+    t_mark: float | None
+
+
+@dataclass(frozen=True, eq=False)
 class SimResult:
     """Trajectory of a (batched) quadrotor simulation.
 
@@ -74,6 +97,12 @@ class SimResult:
     control_dt: float
     agent_exit: np.ndarray | None = None
     agent_t_end: np.ndarray | None = None
+    #: the stored samples are every ``sample_every``-th control period (1: all; 0: none, metrics only)
+    sample_every: int = 1
+    #: metrics over every control period (see :class:`RunningMetrics`); None when all samples are stored
+    running: RunningMetrics | None = None
+    #: time of the run's last control period [s] (``t[-1]`` when all samples are stored)
+    t_last: float | None = None
 
     def __post_init__(self) -> None:
         n = self.states.shape[1]
@@ -81,6 +110,10 @@ class SimResult:
             object.__setattr__(self, "agent_exit", np.full(n, self.exit_reason.value))
         if self.agent_t_end is None:
             object.__setattr__(self, "agent_t_end", np.full(n, float(self.t[-1])))
+        if self.t_last is None:
+            object.__setattr__(self, "t_last", float(self.t[-1]) if self.t.size else 0.0)
+        if self.sample_every != 1 and self.running is None:
+            raise ValueError("a SimResult with decimated samples (sample_every != 1) needs its running metrics")
 
     @property
     def valid(self) -> np.ndarray:
