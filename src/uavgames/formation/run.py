@@ -76,6 +76,7 @@ def write(result: FormationRun, out_dir: Path, *, with_log: bool = True) -> list
     out_dir.mkdir(parents=True, exist_ok=True)
     scn = result.config
     paths = write_sim_files(result, out_dir, with_log=with_log)
-    paths += formation_figures(result.sim, out_dir, prefix=f"{safe_stem(scn.name)}-", title=scn.title,
-                               names=list(result.names), seed_form=result.seed_form)
+    if result.sim.t.size:  # sim.sample_dt: none keeps no time series to plot
+        paths += formation_figures(result.sim, out_dir, prefix=f"{safe_stem(scn.name)}-", title=scn.title,
+                                   names=list(result.names), seed_form=result.seed_form)
     return paths + [write_summary(result, out_dir)]

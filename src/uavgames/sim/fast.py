@@ -32,7 +32,7 @@ import numpy as np
 from uavgames.errors import UnsupportedError
 from uavgames.models.layout import N_STATE
 from uavgames.sim.compiled import constants
-from uavgames.sim.guard import FLUSH_SAMPLES, FLUSH_SECONDS, check_budget
+from uavgames.sim.guard import FAST_STEP_BUDGET, FLUSH_SAMPLES, FLUSH_SECONDS, check_budget
 from uavgames.sim.laws import OffsetReference, TrackingLaw
 from uavgames.sim.network import (FOLLOWER, LEADER, MET_COUNT, MET_LAST, MET_MARK, MET_MAX, MET_SUM_SQ, MET_THRUST,
                                   MET_TILT, MET_WINDOW, N_MET, REFERENCE, max_lookback, net_steps, net_steps_serial)
@@ -204,6 +204,9 @@ class _Run:
     def __init__(self, net: _Net, params, pid, x0: np.ndarray, cfg: SimConfig) -> None:
         n, m = cfg.n_control, x0.shape[0]
         self.net, self.cfg, self.n = net, cfg, n
+        link_bytes = net.depth * m * 6 * 8 + net.delivered.nbytes + m * (N_MET + 6 + N_STATE) * 8
+        check_budget(cfg.n_samples, (m,), n * cfg.substeps, cfg.control_dt, cfg.dt, step_budget=FAST_STEP_BUDGET,
+                     extra_bytes=link_bytes)
         self.every = cfg.sample_every
         self.out = {name: np.empty((cfg.n_samples, m) + _TAILS[name]) for name in _ARRAYS}
         self.mets = np.zeros((m, N_MET))
@@ -355,7 +358,7 @@ def simulate_law_fast(params, pid, law, x0: np.ndarray, config: SimConfig | None
     check_supported(law, cfg)
     x0 = _initial_states(x0)
     n, na = cfg.n_control, x0.shape[0]
-    check_budget(n + 1, (na,), n * cfg.substeps, cfg.control_dt, cfg.dt)
+    check_budget(cfg.n_samples, (na,), n * cfg.substeps, cfg.control_dt, cfg.dt, step_budget=FAST_STEP_BUDGET)
     times = np.arange(n + 1) * cfg.control_dt
     spare = copy.deepcopy(law)  # the reference's redo draws the same losses and phases
     if type(law) is TrackingLaw:
@@ -409,7 +412,7 @@ def simulate_many_fast(params, pid, laws: list, x0s: list, config: SimConfig) ->
     x0s = [_initial_states(x) for x in x0s]
     n = cfg.n_control
     sizes = [x.shape[0] for x in x0s]
-    check_budget(n + 1, (sum(sizes),), n * cfg.substeps, cfg.control_dt, cfg.dt)
+    check_budget(cfg.n_samples, (sum(sizes),), n * cfg.substeps, cfg.control_dt, cfg.dt, step_budget=FAST_STEP_BUDGET)
     spares = [copy.deepcopy(law) for law in laws]
     for law, x in zip(laws, x0s):
         if x.shape[0] != law.formation.n + 1:

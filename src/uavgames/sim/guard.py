@@ -37,13 +37,15 @@ from typing import Callable, Protocol, Sequence
 from uavgames.errors import BudgetError
 from uavgames.models.layout import N_STATE
 
-__all__ = ["MEMORY_BUDGET_CAP", "STEP_BUDGET", "BYTES_PER_AGENT_SAMPLE", "FLUSH_SECONDS", "FLUSH_SAMPLES",
-           "memory_budget", "check_budget", "StopFlag", "StopSignal", "SampleSink", "LogFactory"]
+__all__ = ["MEMORY_BUDGET_CAP", "STEP_BUDGET", "FAST_STEP_BUDGET", "BYTES_PER_AGENT_SAMPLE", "FLUSH_SECONDS",
+           "FLUSH_SAMPLES", "memory_budget", "check_budget", "StopFlag", "StopSignal", "SampleSink", "LogFactory"]
 
 #: largest memory for the stored samples of one run [bytes] (the budget is the smaller of this and half the RAM)
 MEMORY_BUDGET_CAP = 4 * 2**30
 #: largest number of agent-steps (integration steps x agents) of one run
 STEP_BUDGET = 50_000_000
+#: largest number of agent-steps of one run on the compiled fast path (about 3 minutes on 2 cores)
+FAST_STEP_BUDGET = 1_000_000_000
 #: float64 values stored per agent and sample: state, pos_ref, vel_ref, force_des, euler_des, thrust,
 #: torque, rotor_speed (the SimResult arrays), 8 bytes each
 BYTES_PER_AGENT_SAMPLE = 8 * (N_STATE + 3 + 3 + 3 + 3 + 1 + 3 + 4)
@@ -68,7 +70,8 @@ def memory_budget() -> int:
     return MEMORY_BUDGET_CAP if total is None else min(MEMORY_BUDGET_CAP, total // 2)
 
 
-def check_budget(n_samples: int, batch: tuple[int, ...], n_steps: int, control_dt: float, dt: float) -> None:
+def check_budget(n_samples: int, batch: tuple[int, ...], n_steps: int, control_dt: float, dt: float, *,
+                 step_budget: int | None = None, extra_bytes: int = 0) -> None:
     """Refuse a run larger than the budgets (module doc) with :class:`BudgetError`.
 
     Parameters
@@ -81,22 +84,30 @@ def check_budget(n_samples: int, batch: tuple[int, ...], n_steps: int, control_d
         Integration steps of the run (control periods x substeps).
     control_dt, dt : float
         Control period and integration step [s] (for the message).
+    step_budget : int, optional
+        Agent-step budget of the engine (default :data:`STEP_BUDGET`, the numpy reference's;
+        :data:`FAST_STEP_BUDGET` for the compiled fast path).
+    extra_bytes : int
+        Memory the run needs besides the stored samples (link histories, loss masks) [bytes].
     """
     agents = math.prod(batch)
-    need = n_samples * agents * BYTES_PER_AGENT_SAMPLE + 8 * n_samples
+    need = n_samples * agents * BYTES_PER_AGENT_SAMPLE + 8 * n_samples + int(extra_bytes)
     budget = memory_budget()
     if need > budget:
         raise BudgetError(
-            f"the run would store {n_samples} samples x {agents} agent(s) = {need / _GIB:.3g} GiB of "
-            f"time series, over the memory budget of {budget / _GIB:.3g} GiB (4 GiB or half this machine's "
-            f"memory, whichever is smaller); use a shorter sim.t_final, a larger sim.control_dt "
-            f"(now {control_dt:g} s) or fewer agents")
+            f"the run would need {need / _GIB:.3g} GiB ({n_samples} stored samples x {agents} agent(s) of time "
+            f"series{f' and {extra_bytes / _GIB:.3g} GiB of link state' if extra_bytes else ''}), over the memory "
+            f"budget of {budget / _GIB:.3g} GiB (4 GiB or half this machine's memory, whichever is smaller); "
+            f"store fewer samples (a larger sim.sample_dt, or sim.sample_dt: none for metrics only), use a "
+            f"shorter sim.t_final, a larger sim.control_dt (now {control_dt:g} s) or fewer agents")
     agent_steps = n_steps * agents
-    if agent_steps > STEP_BUDGET:
+    limit = STEP_BUDGET if step_budget is None else step_budget
+    if agent_steps > limit:
         raise BudgetError(
             f"the run needs {n_steps} integration steps x {agents} agent(s) = {agent_steps:.3g} agent-steps, "
-            f"over the step budget of {STEP_BUDGET:.3g}; use a larger sim.dt (now {dt:g} s), a shorter "
-            f"sim.t_final or fewer agents")
+            f"over the step budget of {limit:.3g}; use a larger sim.dt (now {dt:g} s), a shorter "
+            f"sim.t_final or fewer agents" + ("" if step_budget is not None else
+                                              ", or the compiled fast path (sim.engine: auto or fast)"))
 
 
 class StopSignal(Protocol):

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -36,7 +37,7 @@ def vehicle_stack(scn) -> tuple[QuadrotorParams, BacksteppingGains, AttitudePID,
     pid = AttitudePID(P=p.P, D=p.D, I=p.I)
     s = scn.sim
     cfg = SimConfig(t_final=s.t_final, dt=s.dt, control_dt=s.control_dt, integrator=s.integrator,
-                    inner_loop=s.inner_loop)
+                    inner_loop=s.inner_loop, sample_dt=s.sample_dt)
     return params, gains, pid, cfg
 
 
@@ -57,6 +58,7 @@ def build(scn) -> Built:
     """Domain objects of a single-UAV scenario."""
     params, gains, pid, cfg = vehicle_stack(scn)
     traj = build_trajectory(scn.trajectory)
+    cfg = dataclasses.replace(cfg, t_mark=traj.t_end)  # the running metrics record the error at the path's end
     ref = OffsetReference(traj, np.zeros((1, 3)))
     x0 = np.zeros((1, N_STATE))
     x0[0, POS], x0[0, VEL] = scn.initial.position, scn.initial.velocity

@@ -45,10 +45,13 @@ def run(scn, progress: Progress | None = None, *, stop: StopSignal | None = None
 
 def write_sim_files(result, out_dir: Path, *, with_log: bool = True) -> list[Path]:
     """MCAP log (unless ``with_log`` is False: it was streamed during the run) and tracking figures of
-    any run that carries a quadrotor :class:`SimResult`."""
+    any run that carries a quadrotor :class:`SimResult`; a run that kept no samples (``sim.sample_dt: none``)
+    has neither (its metrics are in the summary)."""
     scn = result.config
     names = list(result.names) if result.names is not None else None
     paths = []
+    if result.sim.t.size == 0:
+        return paths
     if with_log:
         paths.append(write_mcap(result.sim, log_path(out_dir, scn.name), scenario=scn.name, agent_names=names,
                                 metrics=result.metrics))

@@ -104,6 +104,9 @@ class SimSettings(Model):
     #: ``auto``: the compiled fast path (uavgames.sim.fast) where it runs the configuration (rk4, pid inner
     #: loop), else the numpy reference; ``fast``: the fast path or an error; ``reference``: numpy
     engine: Literal["auto", "fast", "reference"] = "auto"
+    #: store a sample every sample_dt seconds (a whole multiple of control_dt dividing t_final); null: every
+    #: control period (what the figures and logs show by default); none: no time series, metrics only
+    sample_dt: PosFloat | Literal["none"] | None = None
 
     @model_validator(mode="after")
     def _engine(self) -> "SimSettings":
