@@ -165,3 +165,19 @@ def test_trackers_run_the_parallel_kernel_too():
     sub = simulate_fast(*args[:3], OffsetReference(ref.traj, off[:10]), x0[:10], cfg)
     assert par.exit_reason is sub.exit_reason is ExitReason.FINISHED
     np.testing.assert_allclose(par.states[:, :10], sub.states, atol=1e-13)
+
+
+def test_formation_run_many_equals_run():
+    """The kind's batched run (what uavgames sweep calls) gives each scenario's own run, metrics included."""
+    from uavgames.formation.run import run, run_many
+
+    scns = [load_scenario("formation-directed-loss", [f"links.seed={s}", f"links.loss.p={p}", "sim.t_final=1.0"])
+            for s, p in ((0, 0.1), (1, 0.3), (2, 0.0))]
+    scns.append(load_scenario("formation-directed", ["sim.t_final=1.0", "sim.engine=reference"]))
+    many = run_many(scns)
+    for scn, got in zip(scns, many):
+        want = run(scn)
+        assert got.config is scn and got.exit_reason is want.exit_reason
+        assert got.metrics.keys() == want.metrics.keys()
+        for k in want.metrics:
+            np.testing.assert_allclose(got.metrics[k], want.metrics[k], rtol=1e-9, atol=1e-12, err_msg=k)

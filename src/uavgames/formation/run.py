@@ -19,10 +19,11 @@ from uavgames.models.layout import POS, VEL
 from uavgames.report.figures import formation_figures
 from uavgames.sim.guard import LogFactory, StopSignal
 from uavgames.sim.metrics import formation_metrics, tracking_metrics
-from uavgames.sim.fast import simulate_engine
+from uavgames.errors import UnsupportedError
+from uavgames.sim.fast import check_supported, simulate_engine, simulate_many_fast
 from uavgames.single.run import TrackingRun, write_sim_files
 
-__all__ = ["FormationRun", "run", "write", "seed_form_run"]
+__all__ = ["FormationRun", "run", "run_many", "write", "seed_form_run"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -54,6 +55,16 @@ def _seed_form_metrics(scn, dde: DDEResult) -> dict:
     return out
 
 
+def _finish(scn, b: BuiltFormation, res, stop: StopSignal | None = None) -> FormationRun:
+    """Metrics (and the seed-form companion run) of a simulated formation."""
+    metrics = {**tracking_metrics(res, weight=b.params.weight), **formation_metrics(res)}
+    dde = None
+    if scn.seed_form.enabled and not (stop is not None and stop.is_set()):
+        dde = seed_form_run(scn, b)
+        metrics.update(_seed_form_metrics(scn, dde))
+    return FormationRun(scn, res.exit_reason, res.message, metrics, sim=res, built=b, names=b.names, seed_form=dde)
+
+
 def run(scn, progress: Progress | None = None, *, stop: StopSignal | None = None,
         log: LogFactory | None = None) -> FormationRun:
     """Build and simulate a formation scenario (and its seed form when ``seed_form.enabled``), streaming the
@@ -61,12 +72,36 @@ def run(scn, progress: Progress | None = None, *, stop: StopSignal | None = None
     b = scn.to_domain()
     sink = log(list(b.names)) if log is not None else None
     res = simulate_engine(scn.sim.engine, b.params, b.pid, b.law, b.x0, b.config, progress, sink=sink, stop=stop)
-    metrics = {**tracking_metrics(res, weight=b.params.weight), **formation_metrics(res)}
-    dde = None
-    if scn.seed_form.enabled and not (stop is not None and stop.is_set()):
-        dde = seed_form_run(scn, b)
-        metrics.update(_seed_form_metrics(scn, dde))
-    return FormationRun(scn, res.exit_reason, res.message, metrics, sim=res, built=b, names=b.names, seed_form=dde)
+    return _finish(scn, b, res, stop)
+
+
+def run_many(scenarios: list) -> list[FormationRun]:
+    """Formation scenarios -> their runs, in order, each equal to ``run(scenario)``: those the fast path takes
+    and that share vehicle, PID, simulation settings and link periods run as one batch in one compiled kernel
+    (:func:`uavgames.sim.fast.simulate_many_fast`); the others run one by one."""
+    built = [s.to_domain() for s in scenarios]
+    out: list[FormationRun | None] = [None] * len(scenarios)
+    batches: dict[str, list[int]] = {}
+    for i, (scn, b) in enumerate(zip(scenarios, built)):
+        try:
+            fast_ok = scn.sim.engine != "reference" and (check_supported(b.law, b.config) is None)
+        except UnsupportedError:
+            if scn.sim.engine == "fast":
+                raise
+            fast_ok = False
+        if not fast_ok:
+            out[i] = run(scn)
+            continue
+        key = repr((b.params, b.pid, b.config, b.law.packet_period,
+                    b.law.delay.period if b.law.delay.kind == "sinusoid" else None))
+        batches.setdefault(key, []).append(i)
+    for idx in batches.values():
+        first = built[idx[0]]
+        results = simulate_many_fast(first.params, first.pid, [built[i].law for i in idx], [built[i].x0 for i in idx],
+                                     first.config)
+        for i, res in zip(idx, results):
+            out[i] = _finish(scenarios[i], built[i], res)
+    return out
 
 
 def write(result: FormationRun, out_dir: Path, *, with_log: bool = True) -> list[Path]:
