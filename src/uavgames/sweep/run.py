@@ -77,7 +77,12 @@ def connect(scheduler: str | None = None, workers: int = 2) -> Iterator[Client]:
     if scheduler is None:
         if workers < 1:
             raise ParameterError(f"--workers must be at least 1, got {workers}")
-        cluster = local_cluster(workers)
+        try:
+            cluster = local_cluster(workers)
+        except (RuntimeError, OSError, TimeoutError) as exc:  # e.g. "Nanny failed to start"
+            raise SchedulerError(f"the embedded Dask cluster did not start ({type(exc).__name__}: {exc}); its "
+                                 "worker processes import uavgames: check that `python -c 'import uavgames.cli'` "
+                                 "works in this environment, and that processes can be started") from None
         try:
             with Client(cluster, set_as_default=False) as client:
                 yield client
