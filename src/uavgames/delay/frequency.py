@@ -134,6 +134,38 @@ class _Sweep:
         mu = self.eig(w)
         return float(np.max(np.abs(mu))) if mu.size else 0.0
 
+    def eig_many(self, ws: FloatArray) -> ComplexArray:
+        """:meth:`eig` at every frequency of ``ws``, shape ``(len(ws), r)``: batched solves and
+        eigenvalues (one LAPACK sweep instead of one Python-level call per frequency), in chunks
+        of about ``_BATCH_ENTRIES`` matrix entries."""
+        ws = np.asarray(ws, dtype=float)
+        if self.r == 0:
+            return np.zeros((ws.size, 0), dtype=complex)
+        out = np.empty((ws.size, self.r), dtype=complex)
+        step = max(1, _BATCH_ENTRIES // (self.n * self.n))
+        eye = np.eye(self.n)
+        for a in range(0, ws.size, step):
+            w = ws[a:a + step, None, None]
+            try:
+                if self.distributed:
+                    P = (w * w) * eye + 1j * w * self.A0 + self.A1
+                    K = self.C @ np.linalg.solve(P, np.broadcast_to(self.B, (w.shape[0],) + self.B.shape))
+                else:
+                    Tw = 1j * w * eye - self.T
+                    K = self.CQ @ np.linalg.solve(Tw, np.broadcast_to(self.QhB, (w.shape[0],) + self.QhB.shape))
+                bad = ~np.all(np.isfinite(K), axis=(1, 2))
+                K[bad] = 0.0
+                ev = np.linalg.eigvals(K)
+                ev[bad] = np.inf
+                out[a:a + step] = ev
+            except np.linalg.LinAlgError:  # a singular frequency in the chunk: one by one
+                out[a:a + step] = np.array([self.eig(float(x)) for x in ws[a:a + step]])
+        return out
+
+    def rho_many(self, ws: FloatArray) -> FloatArray:
+        ev = self.eig_many(ws)
+        return np.max(np.abs(ev), axis=1) if ev.shape[1] else np.zeros(len(ws))
+
 
 class _PairSweep:
     """``rho(w) = max_i |mu_i| / |j w - lam_i|`` of a commuting pair factor, with its sup in closed form."""
@@ -155,6 +187,10 @@ class _PairSweep:
         return pair_sup(self.lam, self.mu, lo, hi)
 
 
+#: Entries (frequencies x n x n) per batched evaluation of a sweep.
+_BATCH_ENTRIES = 1 << 21
+
+
 def _grid(w_lo: float, w_hi: float, n_grid: int) -> FloatArray:
     return np.geomspace(w_lo, w_hi, n_grid)
 
@@ -162,7 +198,7 @@ def _grid(w_lo: float, w_hi: float, n_grid: int) -> FloatArray:
 def _sup_over_omega(sw: _Sweep | _CommutingSweep, w_lo: float, w_hi: float, n_grid: int) -> tuple[float, float]:
     """max over w in [w_lo, w_hi] of rho(w): log grid + bounded Brent around the best local maxima."""
     ws = _grid(w_lo, w_hi, n_grid)
-    vals = np.array([sw.rho(w) for w in ws])
+    vals = sw.rho_many(ws) if hasattr(sw, "rho_many") else np.array([sw.rho(w) for w in ws])
     if not np.all(np.isfinite(vals)):
         i = int(np.flatnonzero(~np.isfinite(vals))[0])
         return math.inf, float(ws[i])

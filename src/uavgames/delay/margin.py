@@ -97,6 +97,8 @@ class DelayMarginResult:
 #: resolved above rounding (e.g. a defective eigenvalue hugging the unit circle as w -> 0 in the
 #: boundary case beta = 1); it is reported as marginal, not as a crossing.
 MARGINAL_MODULUS = 1e-6
+#: Sub-intervals per level of the batched bracketing (k-section) of a crossing frequency.
+_SECTIONS = 16
 
 
 class _Crossings:
@@ -118,6 +120,13 @@ class _Crossings:
         if w not in self.cache:
             self.cache[w] = self.sw.eig(w)
         return self.cache[w]
+
+    def prefetch(self, ws: FloatArray) -> None:
+        """Evaluate the sweep at all of ``ws`` in one batch (:meth:`_Sweep.eig_many`)."""
+        new = [float(w) for w in ws if float(w) not in self.cache]
+        if new:
+            for w, mu in zip(new, self.sw.eig_many(np.array(new))):
+                self.cache[w] = mu
 
     def count(self, w: float) -> int:
         return int(np.sum(np.abs(self.eig(w)) > 1.0))
@@ -143,10 +152,14 @@ class _Crossings:
         if hi / lo - 1.0 < rtol or depth > 60:
             (self.brackets if out is None else out).append((lo, hi, clo, chi))
             return
-        mid = math.sqrt(lo * hi)
-        cm = self.count(mid)
-        self.bisect(lo, mid, clo, cm, depth + 1, rtol, out)
-        self.bisect(mid, hi, cm, chi, depth + 1, rtol, out)
+        # k-section: _SECTIONS - 1 interior points in one batch, then every sub-interval across
+        # which the count changes (a bisection that never loses a change between two points)
+        ws = np.geomspace(lo, hi, _SECTIONS + 1)
+        ws[0], ws[-1] = lo, hi
+        self.prefetch(ws[1:-1])
+        cs = [clo] + [self.count(float(w)) for w in ws[1:-1]] + [chi]
+        for i in range(_SECTIONS):
+            self.bisect(float(ws[i]), float(ws[i + 1]), cs[i], cs[i + 1], depth + 1, rtol, out)
 
     def resolved(self, wa: float, wb: float, ca: int, cb: int) -> bool:
         """The eigenvalue(s) that cross (ranks min(ca,cb)..max(ca,cb)-1 by modulus) leave the
@@ -213,6 +226,7 @@ def _unit_crossings(sw: _Sweep, ws: FloatArray) -> tuple[list[tuple[float, compl
     if sw.r == 0:
         return [], []
     cr = _Crossings(sw)
+    cr.prefetch(ws)
     counts = [cr.count(float(w)) for w in ws]
     dists = [cr.dist(float(w)) for w in ws]
     cr.grid_brackets(ws, counts)
