@@ -52,6 +52,17 @@ What is computed
 Conventions: roots are sorted by real part, descending (ties: larger
 imaginary part first) and repeated according to multiplicity.
 
+Structure (``method='auto'``, the default of :func:`rightmost_roots`,
+:func:`characteristic_roots`, :func:`delay_margin`, :func:`sup_rho`,
+:func:`stability_at`): ``det Delta`` is factored exactly over the strongly
+connected components of the pattern of ``A0 | A1`` and, within each, over the
+commuting eigenvalue pairs of a simultaneous real Schur form (e.g. the seed
+form (2.48), ``A1 = beta A0``); such a pair has its roots (Lambert W), its
+crossings and Theorem 3's radius in closed form (``uavgames.delay._structure``,
+``uavgames.delay._scalar``).  ``method='general'`` is the reference path
+(only the decoupled blocks, collocation and frequency sweeps), kept for
+verification and benchmarks.
+
 The module constants ``MAX_COLLOCATION_SIZE`` (:mod:`~uavgames.delay.roots`),
 ``MARGINAL_MODULUS`` (:mod:`~uavgames.delay.margin`), ``AXIS_RTOL``
 (:mod:`~uavgames.delay.stability`) and ``MAX_STEPS``

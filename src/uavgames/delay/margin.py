@@ -362,6 +362,17 @@ def delay_margin(
     stable just below it, the margin is recomputed by scanning the rightmost
     root on ``[0, tau]`` and bisecting (``method = 'scan'``).
 
+    ``method='auto'`` (default) uses the structure (:mod:`uavgames.delay._structure`): the
+    crossings are those of the factors of ``det Delta`` - the strongly connected components of
+    the pattern of ``A0 | A1`` and, within each, the commuting eigenvalue pairs ``(lam, mu)``
+    of a simultaneous real Schur form - a retarded pair in closed form (``w = Im lam +-
+    sqrt(|mu|^2 - Re(lam)^2)``, ``tau = ((-arg((j w - lam)/mu)) mod 2 pi) / w``, exact, not
+    polished; frequencies below ``1e-6 * 1.05 (|lam| + |mu|)`` are not resolved above rounding
+    and skipped, as the sweep's default range would), every other factor swept and polished on
+    its own matrices; the verification uses the full system's rightmost roots.
+    ``method='general'`` is the reference path (connected blocks, all swept, polished on the
+    full matrices).
+
     At ``tau = 0`` the system is ``x' = (A0 + A1) x`` (distributed ``x' = A0 x``);
     it counts as stable there only if its spectral abscissa is below
     ``-tol`` (:func:`~uavgames.delay.axis_tolerance`) and ``s = 0`` is not a
