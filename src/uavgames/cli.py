@@ -70,6 +70,65 @@ app.command("vehicle", context_settings={"allow_extra_args": True, "ignore_unkno
 app.command("sweep")(sweep_cli.sweep)
 
 
+@app.command(context_settings={"allow_extra_args": True})
+def bench(
+    ctx: typer.Context,
+    agents: list[int] = typer.Option([1, 100, 1000, 10000], "--agents", help="Agent counts: --agents 1 100 1000."),
+    repeat: int = typer.Option(3, "--repeat", min=1, help="Timed runs per size; the best is kept."),
+    memory: bool = typer.Option(True, "--memory/--no-memory", help="Also measure peak memory per agent "
+                                "(fresh processes, 1,000 and 10,000 agents)."),
+    memory_seconds: float = typer.Option(2.0, "--memory-seconds", min=0.002, help="Simulated seconds of the "
+                                         "memory runs (60 for the 10,000-agent minute)."),
+    as_json: bool = typer.Option(False, "--json", help="Print one JSON object."),
+    quiet: bool = typer.Option(False, "--quiet", help="No progress output."),
+) -> None:
+    """Speed and memory of the simulation core on this machine: fast path vs numpy reference (and Crazyflow
+    with the extra uavgames[bench]), one 500 Hz tick of a 100-agent formation, memory per agent.  Figures
+    are measured in this run; read the ratios (shared machines are noisy)."""
+    from uavgames.bench import run_bench
+
+    with error_boundary(as_json):
+        extra = list(ctx.args)  # --agents 1 100 1000: click takes the first, the others arrive here
+        if not all(a.isdigit() for a in extra):
+            raise ScenarioError(f"unexpected arguments {extra}: bench takes --agents N [N ...] and the options "
+                                "of `uavgames bench --help`")
+        agents = list(agents) + [int(a) for a in extra]
+        if any(n < 1 or n > 100_000 for n in agents):
+            raise ScenarioError(f"--agents must lie in 1..100000; got {agents}")
+        sizes = sorted(set(agents))
+        with progress_bar("bench", as_json=as_json, quiet=quiet) as cb:
+            def step(n: int) -> None:
+                if cb is not None:
+                    cb((sizes.index(n) + 1) / len(sizes), f"bench: {n} agents done")
+
+            out = run_bench(sizes, repeat=repeat, memory=memory, memory_seconds=memory_seconds, progress=step)
+    if as_json:
+        emit_json(out)
+        return
+    table = Table(title="uavgames bench: agent-steps per second (one agent-step = one 2 ms control period)")
+    for col in ("agents", "fast", "fast, metrics only", "numpy reference", "ratio", "max |diff|"):
+        table.add_column(col, justify="right")
+    for r in out["sim"]:
+        table.add_row(str(r["agents"]), f"{r['agent_steps_per_s']:.3g}", f"{r['agent_steps_per_s_metrics_only']:.3g}",
+                      f"{r['reference_agent_steps_per_s']:.3g}", f"{r['ratio']:.1f}", f"{r['max_abs_diff']:.1e}")
+    console = Console()
+    console.print(table)
+    ft = out["formation_tick"]
+    console.print(f"one 500 Hz tick of a {ft['agents']}-agent formation: p50 {ft['p50_ms']:.3f} ms, "
+                  f"p99 {ft['p99_ms']:.3f} ms")
+    for m in out["memory"]:
+        if "error" in m:
+            console.print(f"memory, {m['agents']} agents ({m['samples']} samples): {m['error']}")
+        else:
+            console.print(f"memory, {m['agents']} agents, {m['seconds']:g} s, samples {m['samples']}: peak "
+                          f"{m['peak_rss_bytes'] / 2**20:.0f} MiB, {m['bytes_per_agent'] / 1024:.1f} KiB per agent")
+    if not out["crazyflow_installed"]:
+        console.print(escape("Crazyflow: not installed (pip install 'uavgames[bench]' to compare)"))
+    for c in out["crazyflow"]:
+        console.print(f"Crazyflow, {c['worlds']} worlds: {c['world_steps_per_s']:.3g} world-steps/s; uavgames fast "
+                      f"path (metrics only) is {c['ratio']:.2f}x that")
+
+
 def _fmt(v) -> str:
     if isinstance(v, (list, tuple)):
         return ", ".join(_fmt(x) for x in v)
@@ -83,7 +142,8 @@ def run(
     scenario: str = typer.Argument(..., help="Scenario file (YAML) or built-in name (see `uavgames scenarios`)."),
     out: Optional[Path] = typer.Option(None, "--out", help="Output folder (default: ./out/<scenario name>)."),
     set_: list[str] = typer.Option([], "--set", help="Override a field: dotted.key=value (value parsed as YAML)."),
-    as_json: bool = typer.Option(False, "--json", help="Print one JSON object (scenario, exit_reason, metrics, outputs)."),
+    as_json: bool = typer.Option(False, "--json",
+                                 help="Print one JSON object (scenario, exit_reason, metrics, outputs)."),
     quiet: bool = typer.Option(False, "--quiet", help="No progress output (off a terminal: a line every few seconds)."),
 ) -> None:
     """Run a scenario of any kind and write its MCAP log, figures and summary (exit code 130 / 143 after
