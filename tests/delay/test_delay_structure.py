@@ -346,3 +346,16 @@ def test_unknown_method_is_refused():
         delay_margin([[-1.0]], [[-0.5]], method="fast")
     with pytest.raises(ParameterError, match="method"):
         sup_rho([[-1.0]], 0.5, method="fast")
+
+
+@pytest.mark.parametrize("a, b, tau", [(-1.0, -3.0, 1.0), (-1.0, 0.1, 1.0), (-2.0, -0.02, 1.0),
+                                       (0.5, -1.0, 0.4), (-3.0, 2.5, 2.0)])
+def test_scalar_lambert_w_roots_match_the_collocation(a, b, tau):
+    """x' = a x + b x(t - tau) in every regime of z = b tau e^{-a tau}: z < -1/e (complex principal
+    branch), -1/e < z < 0 (two real roots), z > 0 (one real root); the 12 rightmost roots."""
+    fast = characteristic_roots([[a]], [[b]], tau, count=12)
+    ref = characteristic_roots([[a]], [[b]], tau, count=12, method="general")
+    assert fast.paths == ("closed-form",) and len(fast.roots) == 12
+    assert len(ref.roots) >= 8  # (the collocation may stop short of count far to the left)
+    assert _match(fast.roots[:len(ref.roots)], ref.roots) <= 1e-9
+    assert np.max(np.abs(fast.roots - a - b * np.exp(-fast.roots * tau))) <= 1e-12 * (1 + np.max(np.abs(fast.roots)))
