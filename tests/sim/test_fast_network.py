@@ -181,3 +181,30 @@ def test_formation_run_many_equals_run():
         assert got.metrics.keys() == want.metrics.keys()
         for k in want.metrics:
             np.testing.assert_allclose(got.metrics[k], want.metrics[k], rtol=1e-9, atol=1e-12, err_msg=k)
+
+
+@pytest.mark.parametrize("bound", [{"velocity_bound": 0.4}, {"attitude_limit": 0.05}], ids=["diverged", "tilt"])
+@pytest.mark.parametrize("sample_dt", [None, 0.01])
+def test_batched_failures_end_as_the_reference_ends(bound, sample_dt):
+    """A formation that fails inside a batch is replayed on the kernel and ended the reference's way: the same
+    exit reason, message, agents' fates, stored samples (the offending state last) and metrics."""
+    from uavgames.sim.metrics import formation_metrics, tracking_metrics
+
+    over = ["sim.t_final=1.0", "initial.follower_error=[[0, 0.3, 0.6], [0, 0, 0], [0, 0, 0]]"]
+    scn = load_scenario("formation-directed", over)
+    cfg = dataclasses.replace(scn.to_domain().config, sample_dt=sample_dt, **bound)
+    b = scn.to_domain()
+    want = simulate_law(b.params, b.pid, b.law, b.x0, cfg)
+    assert want.exit_reason is not ExitReason.FINISHED and 0 < want.t_last < 1.0
+    ok, bad = load_scenario("formation-directed", ["sim.t_final=1.0"]).to_domain(), scn.to_domain()
+    got = simulate_many_fast(ok.params, ok.pid, [bad.law, ok.law], [bad.x0, ok.x0], cfg)[0]
+    assert got.exit_reason is want.exit_reason and got.message == want.message
+    np.testing.assert_array_equal(got.agent_exit, want.agent_exit)
+    np.testing.assert_allclose(got.agent_t_end, want.agent_t_end, atol=1e-12)
+    assert got.t_last == pytest.approx(want.t_last) and got.sample_every == want.sample_every
+    _close(got, want)
+    for f in (tracking_metrics, formation_metrics):
+        a, w = f(got), f(want)
+        assert a.keys() == w.keys()
+        for key in w:
+            np.testing.assert_allclose(a[key], w[key], rtol=1e-10, atol=1e-14, err_msg=key)

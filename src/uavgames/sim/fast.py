@@ -23,6 +23,7 @@ from the start (a copy of the law taken before the run, so the same random draws
 from __future__ import annotations
 
 import copy
+import dataclasses
 import time
 from dataclasses import dataclass
 
@@ -34,10 +35,11 @@ from uavgames.models.layout import N_STATE
 from uavgames.sim.compiled import constants
 from uavgames.sim.guard import FAST_STEP_BUDGET, FLUSH_SAMPLES, FLUSH_SECONDS, check_budget
 from uavgames.sim.laws import OffsetReference, TrackingLaw
-from uavgames.sim.network import (FOLLOWER, LEADER, MET_COUNT, MET_LAST, MET_MARK, MET_MAX, MET_SUM_SQ, MET_THRUST,
-                                  MET_TILT, MET_WINDOW, N_MET, REFERENCE, max_lookback, net_steps, net_steps_serial)
-from uavgames.sim.quadsim import SimConfig, _check_offsets, _final_exit, _initial_states, _state_bounds
-from uavgames.sim.quadsim import simulate_law
+from uavgames.sim.network import (FAIL_COMMAND, FAIL_FORCE, FAIL_INFEASIBLE, FAIL_STATE, FOLLOWER, LEADER, MET_COUNT,
+                                  MET_LAST, MET_MARK, MET_MAX, MET_SUM_SQ, MET_THRUST, MET_TILT, MET_WINDOW, N_MET,
+                                  REFERENCE, max_lookback, net_steps, net_steps_serial)
+from uavgames.sim.quadsim import (SimConfig, _bad_state, _check_offsets, _final_exit, _initial_states, _state_bounds,
+                                  decimate, simulate_law)
 from uavgames.sim.result import ExitReason, RunningMetrics, SimResult
 
 __all__ = ["check_supported", "compile_kernel", "simulate_fast", "simulate_law_fast", "simulate_many_fast",
@@ -225,6 +227,7 @@ class _Run:
                 leaders = np.flatnonzero((net.group == g) & (net.kind == LEADER))
                 self.lead_state[0, slot] = self.x[leaders[0], :6]
         self.gfail = np.zeros(n_groups, dtype=np.int64)
+        self.gpend = np.zeros(n_groups, dtype=np.int64)
         self.fail_step = np.full(m, -1, dtype=np.int64)
         self.fail_code = np.zeros(m, dtype=np.int64)
         self.kernel = net_steps_serial if m < SERIAL_BELOW or numba.get_num_threads() == 1 else net_steps
@@ -239,7 +242,7 @@ class _Run:
                     net.period, net.sinus, net.interp, net.delivered, net.deg, self.hist, self.lead_state, net.every,
                     net.Tp, net.pos, net.vel, net.acc, net.yaw, c, P, D, Ig, bounds, float(cfg.control_dt),
                     float(cfg.dt), int(cfg.substeps), self.every, self.mets, self.k_window, self.k_mark,
-                    self.gfail, self.fail_step, self.fail_code,
+                    self.gfail, self.gpend, self.fail_step, self.fail_code,
                     o["states"], o["pos_ref"], o["vel_ref"], o["force_des"], o["euler_des"], o["thrust"],
                     o["torque"], o["rotor_speed"])
 
@@ -255,7 +258,7 @@ class _Run:
             took = time.perf_counter() - t0
             chunk = max(1, min(FLUSH_SAMPLES, int(chunk * min(4.0, max(0.25, CHUNK_SECONDS / max(took, 1e-6))))))
             k = k1
-            if stop_on_failure and self.gfail.any():
+            if stop_on_failure and self.gpend.any():
                 return k, False
             done = self.stored(k)
             if sink is not None and done > sent and (done - sent >= FLUSH_SAMPLES or k > self.n
@@ -375,7 +378,7 @@ def simulate_law_fast(params, pid, law, x0: np.ndarray, config: SimConfig | None
     counted = _Counting(sink) if sink is not None else None
     run = _Run(net, params, pid, x0, cfg)
     k_last, interrupted = run.advance(progress, counted, stop)
-    if run.gfail.any():  # a node failed: the reference's exit handling decides the result
+    if run.gpend.any():  # a node failed: the reference's exit handling decides the result
         done = [0.0]
 
         def monotone(f):  # the progress bar does not go back while the reference catches up
@@ -423,8 +426,8 @@ def simulate_many_fast(params, pid, laws: list, x0s: list, config: SimConfig) ->
     run.advance(stop_on_failure=False)
     out, base = [], 0
     for b, m in enumerate(sizes):
-        if run.gfail[b]:
-            out.append(simulate_law(params, pid, spares[b], x0s[b], cfg))
+        if run.gpend[b]:
+            out.append(_replay_failed(params, pid, spares[b], x0s[b], cfg))
         else:
             out.append(_result(run, n, slice(base, base + m), ExitReason.FINISHED,
                                f"reached t_final = {cfg.t_final} s", cfg.stop_on == "all"))
@@ -454,6 +457,66 @@ def simulate_engine(engine: str, params, pid, law, x0: np.ndarray, config: SimCo
         else:
             return simulate_law_fast(params, pid, law, x0, cfg, progress, sink=sink, stop=stop)
     return simulate_law(params, pid, law, x0, cfg, progress, sink=sink, stop=stop)
+
+
+def _replay_failed(params, pid, law, x0: np.ndarray, cfg: SimConfig) -> SimResult:
+    """A formation (stop_on ``"any"``) that failed in a batch, run again alone on the kernel with every sample
+    stored, its exit decided the way :func:`~uavgames.sim.quadsim.simulate_law` decides it (the first failing
+    step, the checks in the reference's order, the same messages and stored samples), then decimated as the
+    reference decimates.  A failure at step 0 (the reference raises) or ``stop_on="all"`` is left to the
+    reference itself."""
+    full = dataclasses.replace(cfg, sample_dt=None)
+    spare = copy.deepcopy(law)
+    times = np.arange(cfg.n_control + 1) * cfg.control_dt
+    run = _Run(_formation_net([law], times, cfg.n_control), params, pid, x0, full)
+    run.advance()
+    code, step = run.fail_code, run.fail_step
+    k = int(step[code > 0].min()) if (code > 0).any() else -1
+    if k <= 0 or cfg.stop_on != "any":
+        return simulate_law(params, pid, spare, x0, cfg)
+    na, t = x0.shape[0], times[k]
+    agent_exit = np.full(na, ExitReason.FINISHED.value, dtype=object)
+    agent_t_end = np.full(na, float(cfg.n_control * cfg.control_dt))
+    at = (step == k)
+
+    def bad(c):
+        return np.flatnonzero(at & (code == c)).tolist()
+
+    rows = run.rows(0, k + 1)
+    if bad(FAIL_FORCE) or bad(FAIL_INFEASIBLE) or bad(FAIL_COMMAND):
+        if bad(FAIL_FORCE):
+            who, reason = bad(FAIL_FORCE), ExitReason.DIVERGED
+            message = (f"desired force of agent(s) {who} is not finite at t = {t:.4g} s (the outer loop overflowed)"
+                       "; the run stops at the last finite sample")
+        elif bad(FAIL_INFEASIBLE):
+            who, reason = bad(FAIL_INFEASIBLE), ExitReason.SINGULAR_ATTITUDE
+            message = (f"desired force of agent(s) {who} has f_zd <= 0 at t = {t:.4g} s (no attitude realises it, "
+                       "seed 2.10-2.12); the run stops at the last feasible sample")
+        else:
+            who, reason = bad(FAIL_COMMAND), ExitReason.DIVERGED
+            message = (f"commands of agent(s) {who} are not finite at t = {t:.4g} s (the inversion or inner loop "
+                       "overflowed); the run stops at the last finite sample")
+        agent_exit[who] = reason.value
+        k_last = k - 1
+        arrays = {f: getattr(rows, f)[:k] for f in rows.__dataclass_fields__}
+    else:  # states out of bounds after step k: the offending state is the last sample, commands held
+        who = bad(FAIL_STATE)
+        x_raw = run.x.copy()
+        reason, why = _bad_state(x_raw, cfg)
+        t_next = (k + 1) * cfg.control_dt
+        message = f"{why} at t = {t_next:.4g} s"
+        last = np.where(np.all(np.isfinite(x_raw), axis=-1, keepdims=True), x_raw, rows.states[k])
+        arrays = {f: np.concatenate([getattr(rows, f), getattr(rows, f)[k:k + 1]]) for f in rows.__dataclass_fields__}
+        arrays["states"][k + 1] = last
+        arrays["t"][k + 1] = t_next
+        agent_exit[who] = reason.value
+        agent_t_end[who] = t_next
+        k_last = k + 1
+    exit_reason, message = _final_exit(reason, message, None, False, agent_exit, agent_t_end,
+                                       float(times[k_last]), np.ones(na, dtype=bool))
+    res = SimResult(**arrays, exit_reason=exit_reason, message=message, dt=cfg.dt, control_dt=cfg.control_dt,
+                    agent_exit=agent_exit.astype(str), agent_t_end=agent_t_end)
+    return decimate(res, cfg)
 
 
 def compile_kernel() -> float:

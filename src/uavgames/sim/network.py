@@ -20,8 +20,9 @@ node's state at step ``k + 1`` is written to the ring at the end of its step ``k
 followers' targets, are double-buffered the same way).
 
 A node that fails (non-finite or infeasible desired force, non-finite commands, a state out of bounds)
-marks its group failed; the group's nodes stop there and the caller redoes that group with the numpy
-reference, whose exit handling is the answer.  Nothing is allocated inside the kernel.
+records the step and the reason and marks its group failed from the next step on, so every node of the group
+finishes the step in which one failed (what the reference's exit handling looks at) and none goes further.
+Nothing is allocated inside the kernel.
 """
 
 from __future__ import annotations
@@ -34,8 +35,8 @@ from uavgames.sim.compiled import (C_D, C_G, C_HOVER_DEN, C_K, C_LK, C_MASS, C_M
                                    C_WEIGHT, axpy, deriv, rk4_end, wrap)
 
 __all__ = ["MET_SUM_SQ", "MET_MAX", "MET_LAST", "MET_TILT", "MET_THRUST", "MET_WINDOW", "MET_MARK", "MET_COUNT",
-           "N_MET", "FAIL_FORCE", "FAIL_COMMAND", "FAIL_STATE", "REFERENCE", "FOLLOWER", "LEADER", "max_lookback",
-           "net_steps", "net_steps_serial"]
+           "N_MET", "FAIL_FORCE", "FAIL_INFEASIBLE", "FAIL_COMMAND", "FAIL_STATE", "REFERENCE", "FOLLOWER", "LEADER",
+           "max_lookback", "net_steps", "net_steps_serial"]
 
 #: node kinds: a reference tracker, a formation follower, a formation leader (a reference node whose state
 #: the group's followers log as their target)
@@ -44,7 +45,7 @@ REFERENCE, FOLLOWER, LEADER = 0, 1, 2
 MET_SUM_SQ, MET_MAX, MET_LAST, MET_TILT, MET_THRUST, MET_WINDOW, MET_MARK, MET_COUNT = range(8)
 N_MET = 8
 #: failure codes in ``fail_code`` (0: none)
-FAIL_FORCE, FAIL_COMMAND, FAIL_STATE = 1, 2, 3
+FAIL_FORCE, FAIL_COMMAND, FAIL_STATE, FAIL_INFEASIBLE = 1, 2, 3, 4
 _TWO_PI = 2.0 * math.pi
 
 
@@ -53,7 +54,7 @@ def _net_steps(k0, k1, n, x, mem, kind, col, off, accm, kp, kd, group, lead_slot
                hist, lead_state, every, Tp,
                pos, vel, acc, yaw, c, P, D, Ig, bounds, Tc, dt, ns, store_every,
                mets, k_window, k_mark,
-               gfail, fail_step, fail_code,
+               gfail, gpend, fail_step, fail_code,
                o_states, o_pos_ref, o_vel_ref, o_force, o_euler, o_thrust, o_torque, o_rotor):
     """Control steps ``k0 <= k < k1`` of every node (see the module doc); ``n`` is the last step of the run.
 
@@ -72,6 +73,9 @@ def _net_steps(k0, k1, n, x, mem, kind, col, off, accm, kp, kd, group, lead_slot
         cur = k % 2
         store = store_every > 0 and k % store_every == 0
         row = k // store_every if store_every > 0 else 0
+        for g in range(gfail.shape[0]):  # a group whose node failed in step k - 1 stops now: all its nodes
+            if gpend[g]:                 # finish the step in which one failed (the reference's exit needs them)
+                gfail[g] = 1
         for i in numba.prange(x.shape[0]):
             g = group[i]
             if gfail[g]:
@@ -144,8 +148,11 @@ def _net_steps(k0, k1, n, x, mem, kind, col, off, accm, kp, kd, group, lead_slot
                 o_pos_ref[row, i, 0], o_pos_ref[row, i, 1], o_pos_ref[row, i, 2] = rx, ry, rz
                 o_vel_ref[row, i, 0], o_vel_ref[row, i, 1], o_vel_ref[row, i, 2] = wx, wy, wz
                 o_force[row, i, 0], o_force[row, i, 1], o_force[row, i, 2] = fx, fy, fz
-            if not (math.isfinite(fx) and math.isfinite(fy) and math.isfinite(fz)) or not fz > c[C_MIN_FZ]:
-                fail_step[i], fail_code[i], gfail[g] = k, FAIL_FORCE, 1
+            if not (math.isfinite(fx) and math.isfinite(fy) and math.isfinite(fz)):
+                fail_step[i], fail_code[i], gpend[g] = k, FAIL_FORCE, 1
+                continue
+            if not fz > c[C_MIN_FZ]:
+                fail_step[i], fail_code[i], gpend[g] = k, FAIL_INFEASIBLE, 1
                 continue
             # inversion (2.10)-(2.13)
             psi = yaw[k, m]
@@ -196,7 +203,7 @@ def _net_steps(k0, k1, n, x, mem, kind, col, off, accm, kp, kd, group, lead_slot
             if not (math.isfinite(phi_d) and math.isfinite(theta_d) and math.isfinite(psi) and math.isfinite(mu)
                     and math.isfinite(t0) and math.isfinite(t1) and math.isfinite(t2) and math.isfinite(w1)
                     and math.isfinite(w2) and math.isfinite(w3) and math.isfinite(w4)):
-                fail_step[i], fail_code[i], gfail[g] = k, FAIL_COMMAND, 1
+                fail_step[i], fail_code[i], gpend[g] = k, FAIL_COMMAND, 1
                 continue
             # running metrics of step k (sim.metrics.tracking_metrics' formulas on the sample of step k)
             ex, ey, ez = rx - px, ry - py, rz - pz
@@ -227,7 +234,7 @@ def _net_steps(k0, k1, n, x, mem, kind, col, off, accm, kp, kd, group, lead_slot
                 if not abs(xs[jj]) <= bounds[jj]:  # also True for NaN
                     bad = True
             if bad:
-                fail_step[i], fail_code[i], gfail[g] = k, FAIL_STATE, 1
+                fail_step[i], fail_code[i], gpend[g] = k, FAIL_STATE, 1
                 continue
             if (k + 1) % every == 0:  # the packet of step k + 1 (read from step k + 1 on)
                 a0 = ((k + 1) // every) % depth
