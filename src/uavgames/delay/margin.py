@@ -302,7 +302,8 @@ def _at_zero(A0: FloatArray, A1: FloatArray, dist: bool) -> DelayMarginResult | 
     M0 = A0 if dist else A0 + A1  # the system at tau = 0 is x' = M0 x
     a_zero = _abscissa(M0)
     tol = _tol(A0, A1, 0.0, dist)
-    singular = every or bool(_sigma_min(M0) <= tol)  # as stability_at at tau = 0
+    # as stability_at at tau = 0 (retarded: that is the test of ``every``, M0 = A0 + A1)
+    singular = every or (dist and bool(_sigma_min(M0) <= tol))
     if a_zero > tol:
         return DelayMarginResult(
             0.0, math.nan, False, False, (), None, None, "unstable-at-zero", dist,

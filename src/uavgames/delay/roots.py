@@ -441,13 +441,12 @@ def characteristic_roots(
         res = np.array([ch.rel_residual(z) for z in ev])
         return RootsResult(ev, (0,), res, True, 0, 0.0, bool(distributed))
     found: list[tuple[complex, int]] = []  # (root, index of its part)
-    chars: list[_Char] = []
+    parts = _parts(A0m, A1m, method)
     nodes: list[int] = []
     paths: list[str] = []
     conv = True
     dropped = 0
-    for p in _parts(A0m, A1m, method):
-        chars.append(_Char(p.A0, p.A1, tau, bool(distributed)))
+    for k, p in enumerate(parts):
         top = None
         if p.kind == "pair" and not distributed:
             r = pair_roots(p.lam, p.mu, tau, count)
@@ -460,7 +459,7 @@ def characteristic_roots(
             paths.append("collocation")
             conv = conv and ok
             dropped += d
-        found.extend((z, len(chars) - 1) for z in list(top) * p.copies)
+        found.extend((z, k) for z in list(top) * p.copies)
     z = np.array([f[0] for f in found], dtype=complex)
     order = np.lexsort((-z.imag, -np.round(z.real, 10)))[:count] if z.size else np.zeros(0, int)
     roots = z[order]
@@ -468,7 +467,13 @@ def characteristic_roots(
         ch = _Char(A0m, A1m, tau, bool(distributed))
         res = np.array([ch.rel_residual(r) for r in roots])
     else:  # the residual in the decoupled factor of det Delta that holds the root
-        res = np.array([chars[found[i][1]].rel_residual(complex(z[i])) for i in order])
+        chars: dict[int, _Char] = {}
+        res = np.zeros(len(order))
+        for j, i in enumerate(order):
+            k = found[i][1]
+            if k not in chars:
+                chars[k] = _Char(parts[k].A0, parts[k].A1, tau, bool(distributed))
+            res[j] = chars[k].rel_residual(complex(z[i]))
     return RootsResult(roots, tuple(nodes) if nodes else (0,), res, bool(conv), dropped, tau, bool(distributed),
                        tuple(paths))
 
