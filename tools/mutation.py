@@ -47,17 +47,15 @@ def _override(only: list[str], tests: list[str]) -> None:
 
 
 def summary(mutants_dir: Path = Path("out/mutants")) -> dict[str, collections.Counter]:
-    """Per module: the status of each mutant from the ``*.meta`` files mutmut writes (exit codes:
-    1 killed, 0 survived, 36/24/-24 timeout, 33 no tests, -11/-9 killed by a signal)."""
-    names = {1: "killed", 3: "killed", 0: "survived", 5: "no tests", 33: "no tests", 34: "skipped",
-             35: "suspicious", 36: "timeout", 24: "timeout", -24: "timeout", 152: "timeout", 255: "timeout",
-             -11: "segfault", -9: "killed", None: "not checked"}
+    """Per module: the status of each mutant (mutmut's own exit-code table) from the ``*.meta`` files."""
+    from mutmut.stats import status_by_exit_code
+
     out: dict[str, collections.Counter] = collections.defaultdict(collections.Counter)
     for meta in sorted(mutants_dir.glob("src/**/*.py.meta")):
         data = json.loads(meta.read_text())
         module = str(meta.relative_to(mutants_dir / "src"))[: -len(".py.meta")].replace("/", ".")
         for _name, code in data.get("exit_code_by_key", {}).items():
-            out[module][names.get(code, f"exit {code}")] += 1
+            out[module][status_by_exit_code[code]] += 1
     return out
 
 
@@ -75,10 +73,13 @@ def main(argv: list[str]) -> int:
     if a.summary:
         for module, c in sorted(summary().items()):
             total = sum(c.values())
+            if not total:
+                continue
             killed = c["killed"]
             print(f"{module:40s} {total:5d} mutants  killed {killed:5d}  survived {c['survived']:4d}  "
-                  f"timeout {c['timeout']:3d}  no tests {c['no tests']:3d}  "
-                  f"score {100.0 * killed / max(total, 1):5.1f} %")
+                  f"timeout {c['timeout']:3d}  no tests {c['no tests']:4d}  not checked {c['not checked']:4d}  "
+                  f"score {100.0 * killed / total:5.1f} % (of tested: "
+                  f"{100.0 * killed / max(killed + c['survived'] + c['timeout'], 1):5.1f} %)")
         return 0
     _override(a.only, a.tests)
     from mutmut.__main__ import cli
