@@ -72,15 +72,24 @@ def test_fast_falls_back_to_reference_when_an_agent_fails():
     np.testing.assert_array_equal(got.states, want.states)
 
 
-@pytest.mark.parametrize(
-    "cfg",
-    [SimConfig(t_final=0.2, integrator="euler"), SimConfig(t_final=0.2, inner_loop="ideal")],
-    ids=["euler", "ideal"],
-)
-def test_unsupported_config_raises(cfg):
+def test_unsupported_config_raises():
     ref, x0 = _setup(2, seed=1)
     with pytest.raises(UnsupportedError, match="fast path"):
-        simulate_fast(P, G, PID, ref, x0, cfg)
+        simulate_fast(P, G, PID, ref, x0, SimConfig(t_final=0.2, integrator="euler"))
+
+
+def test_ideal_inner_loop_equals_reference():
+    """Assumption 1 literally (inner_loop="ideal"): attitude = command, thrust = mu_d, on both engines."""
+    ref, x0 = _setup(6, seed=5)
+    cfg = SimConfig(t_final=3.0, inner_loop="ideal", stop_on="all")
+    want = simulate(P, G, PID, ref, x0, cfg)
+    got = simulate_fast(P, G, PID, ref, x0, cfg)
+    assert want.exit_reason is ExitReason.FINISHED and got.exit_reason is ExitReason.FINISHED
+    assert np.max(np.abs(got.states - want.states)) <= 1e-12
+    for name in _ARRAYS:
+        a, b = getattr(got, name), getattr(want, name)
+        assert np.max(np.abs(a - b)) <= 1e-12 * max(1.0, float(np.max(np.abs(b)))), name
+    assert np.all(got.states[:, :, 9:12] == 0.0) and np.all(got.torque == 0.0)
 
 
 def test_unsupported_reference_and_options_raise():

@@ -208,3 +208,23 @@ def test_batched_failures_end_as_the_reference_ends(bound, sample_dt):
         assert a.keys() == w.keys()
         for key in w:
             np.testing.assert_allclose(a[key], w[key], rtol=1e-10, atol=1e-14, err_msg=key)
+
+
+def test_a_single_failing_formation_streams_every_sample_once():
+    over = ["sim.t_final=1.0", "initial.follower_error=[[0, 0.3, 0.6], [0, 0, 0], [0, 0, 0]]"]
+    scn = load_scenario("formation-directed", over)
+    cfg = dataclasses.replace(scn.to_domain().config, velocity_bound=0.4)
+    b, b2 = scn.to_domain(), scn.to_domain()
+    want = simulate_law(b.params, b.pid, b.law, b.x0, cfg)
+    sink = _Sink()
+    got = simulate_law_fast(b2.params, b2.pid, b2.law, b2.x0, cfg, sink=sink)
+    assert got.exit_reason is want.exit_reason and got.message == want.message
+    _close(got, want)
+    np.testing.assert_array_equal(np.concatenate(sink.blocks), got.states)
+
+
+def test_formation_ideal_inner_loop_equals_reference():
+    scn, b = _built("formation-directed-delay", ["sim.inner_loop=ideal"], t_final=3.0)
+    want = simulate_law(b.params, b.pid, b.law, b.x0, b.config)
+    b2 = scn.to_domain()
+    _close(simulate_law_fast(b2.params, b2.pid, b2.law, b2.x0, b2.config), want)

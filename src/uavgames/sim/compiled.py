@@ -15,8 +15,8 @@ import numpy as np
 from uavgames.control.inversion import MIN_FZ_FRACTION
 from uavgames.models.quadrotor import QuadrotorParams
 
-__all__ = ["constants", "wrap", "deriv", "axpy", "rk4_end", "C_MASS", "C_G", "C_WEIGHT", "C_MIN_FZ", "C_K", "C_LK",
-           "C_D", "C_IX", "C_IY", "C_IZ", "C_OMEGA_H", "C_OMEGA_MAX", "C_HOVER_DEN"]
+__all__ = ["constants", "wrap", "deriv", "axpy", "rk4_end", "still", "C_MASS", "C_G", "C_WEIGHT", "C_MIN_FZ", "C_K",
+           "C_LK", "C_D", "C_IX", "C_IY", "C_IZ", "C_OMEGA_H", "C_OMEGA_MAX", "C_HOVER_DEN"]
 
 # indices into the constants vector handed to the kernel
 C_MASS, C_G, C_WEIGHT, C_MIN_FZ, C_K, C_LK, C_D, C_IX, C_IY, C_IZ, C_OMEGA_H, C_OMEGA_MAX, C_HOVER_DEN = range(13)
@@ -88,3 +88,9 @@ def rk4_end(x, h6, k1, k2, k3, k4):
             x[9] + h6 * (k1[9] + 2.0 * k2[9] + 2.0 * k3[9] + k4[9]),
             x[10] + h6 * (k1[10] + 2.0 * k2[10] + 2.0 * k3[10] + k4[10]),
             x[11] + h6 * (k1[11] + 2.0 * k2[11] + 2.0 * k3[11] + k4[11]))
+
+
+@numba.njit(cache=True, fastmath=False, inline="always")
+def still(k):
+    """A slope with the attitude and body-rate entries zeroed (the ideal inner loop's ``_ideal_dynamics``)."""
+    return (k[0], k[1], k[2], k[3], k[4], k[5], 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)

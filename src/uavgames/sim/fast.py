@@ -8,7 +8,8 @@ control steps.  Between chunks the driver does what the reference does once per 
 finished samples into the ``sink`` (at least once per second of wall time), reports ``progress`` and checks
 the ``stop`` flag (the run then ends ``interrupted`` at the last finished step, as the reference does).
 
-Supported: ``integrator="rk4"``, ``inner_loop="pid"``; outer loops: a
+Supported: ``integrator="rk4"``, either inner loop (``"pid"``, or ``"ideal"``: Assumption 1 literally); outer
+loops: a
 :class:`~uavgames.sim.laws.TrackingLaw` on a reference with ``sample(times)`` (an
 :class:`~uavgames.sim.laws.OffsetReference`) and the
 :class:`~uavgames.formation.law.FormationLaw` (constant, per-link and sinusoid delays; Bernoulli and
@@ -60,9 +61,6 @@ def check_supported(law, cfg: SimConfig) -> None:
 
     if cfg.integrator != "rk4":
         raise UnsupportedError(f"the fast path integrates with rk4 only, not {cfg.integrator!r}; "
-                               "use sim.engine: reference (uavgames.sim.quadsim)")
-    if cfg.inner_loop != "pid":
-        raise UnsupportedError(f"the fast path runs the PID inner loop only, not {cfg.inner_loop!r}; "
                                "use sim.engine: reference (uavgames.sim.quadsim)")
     if type(law) is FormationLaw:
         return
@@ -240,9 +238,9 @@ class _Run:
         self.kernel(k0, k1, self.n, self.x, self.mem, net.kind, net.col, net.off, net.accm, net.kp, net.kd,
                     net.group, net.lead_slot, net.rp, net.esrc, net.ew, net.eoff, net.etau, net.eamp, net.ephase,
                     net.period, net.sinus, net.interp, net.delivered, net.deg, self.hist, self.lead_state, net.every,
-                    net.Tp, net.pos, net.vel, net.acc, net.yaw, c, P, D, Ig, bounds, float(cfg.control_dt),
-                    float(cfg.dt), int(cfg.substeps), self.every, self.mets, self.k_window, self.k_mark,
-                    self.gfail, self.gpend, self.fail_step, self.fail_code,
+                    net.Tp, net.pos, net.vel, net.acc, net.yaw, c, P, D, Ig, cfg.inner_loop == "ideal", bounds,
+                    float(cfg.control_dt), float(cfg.dt), int(cfg.substeps), self.every, self.mets, self.k_window,
+                    self.k_mark, self.gfail, self.gpend, self.fail_step, self.fail_code,
                     o["states"], o["pos_ref"], o["vel_ref"], o["force_des"], o["euler_des"], o["thrust"],
                     o["torque"], o["rotor_speed"])
 
@@ -378,6 +376,13 @@ def simulate_law_fast(params, pid, law, x0: np.ndarray, config: SimConfig | None
     counted = _Counting(sink) if sink is not None else None
     run = _Run(net, params, pid, x0, cfg)
     k_last, interrupted = run.advance(progress, counted, stop)
+    if run.gpend.any() and cfg.stop_on == "any" and type(law) is not TrackingLaw:
+        res = _replay_failed(params, pid, spare, x0, cfg)  # a failed formation: ended the reference's way
+        if sink is not None:
+            _Resumed(sink, counted.sent).add(_Rows(*(getattr(res, f) for f in _Rows.__dataclass_fields__)))
+        if progress is not None:
+            progress(1.0)
+        return res
     if run.gpend.any():  # a node failed: the reference's exit handling decides the result
         done = [0.0]
 

@@ -32,7 +32,7 @@ import math
 import numba
 
 from uavgames.sim.compiled import (C_D, C_G, C_HOVER_DEN, C_K, C_LK, C_MASS, C_MIN_FZ, C_OMEGA_H, C_OMEGA_MAX,
-                                   C_WEIGHT, axpy, deriv, rk4_end, wrap)
+                                   C_WEIGHT, axpy, deriv, rk4_end, still, wrap)
 
 __all__ = ["MET_SUM_SQ", "MET_MAX", "MET_LAST", "MET_TILT", "MET_THRUST", "MET_WINDOW", "MET_MARK", "MET_COUNT",
            "N_MET", "FAIL_FORCE", "FAIL_INFEASIBLE", "FAIL_COMMAND", "FAIL_STATE", "REFERENCE", "FOLLOWER", "LEADER",
@@ -52,7 +52,7 @@ _TWO_PI = 2.0 * math.pi
 def _net_steps(k0, k1, n, x, mem, kind, col, off, accm, kp, kd, group, lead_slot,
                rp, esrc, ew, eoff, etau, eamp, ephase, period, sinus, interp, delivered, deg,
                hist, lead_state, every, Tp,
-               pos, vel, acc, yaw, c, P, D, Ig, bounds, Tc, dt, ns, store_every,
+               pos, vel, acc, yaw, c, P, D, Ig, ideal, bounds, Tc, dt, ns, store_every,
                mets, k_window, k_mark,
                gfail, gpend, fail_step, fail_code,
                o_states, o_pos_ref, o_vel_ref, o_force, o_euler, o_thrust, o_torque, o_rotor):
@@ -163,38 +163,47 @@ def _net_steps(k0, k1, n, x, mem, kind, col, off, accm, kp, kd, group, lead_slot
             cphi_ctheta = math.cos(phi_d) * ct
             mu_d = fz / cphi_ctheta
             wdot = mu_d / mass - c[C_G] * cphi_ctheta
-            # attitude loop (2.14): Euler-rate backward differences, wrapped yaw difference
-            if k > 0:
-                e0 = (phi_d - mem[i, 3]) / Tc
-                e1 = (theta_d - mem[i, 4]) / Tc
-                e2 = wrap(psi - mem[i, 5]) / Tc
+            if ideal:  # Assumption 1 literally: the attitude is the commanded one, the thrust mu_d, no torque
+                x[i, 6], x[i, 7], x[i, 8] = phi_d, theta_d, psi
+                x[i, 9] = x[i, 10] = x[i, 11] = 0.0
+                if store:
+                    for jj in range(6, 12):
+                        o_states[row, i, jj] = x[i, jj]
+                mu, t0, t1, t2 = mu_d, 0.0, 0.0, 0.0
+                w1 = w2 = w3 = w4 = math.sqrt(mu_d / (4.0 * c[C_K]))
             else:
-                e0 = e1 = e2 = 0.0
-            sfd, cfd, std, ctd = math.sin(phi_d), math.cos(phi_d), math.sin(theta_d), math.cos(theta_d)
-            rd0 = e0 - std * e2
-            rd1 = cfd * e1 + ctd * sfd * e2
-            rd2 = -sfd * e1 + ctd * cfd * e2
-            err0 = phi_d - x[i, 6]
-            err1 = theta_d - x[i, 7]
-            err2 = wrap(psi - x[i, 8])
-            # PID (2.15), integral used before its update
-            d0 = P[0] * err0 + D[0] * (rd0 - x[i, 9]) + Ig[0] * mem[i, 0]
-            d1 = P[1] * err1 + D[1] * (rd1 - x[i, 10]) + Ig[1] * mem[i, 1]
-            d2 = P[2] * err2 + D[2] * (rd2 - x[i, 11]) + Ig[2] * mem[i, 2]
-            base = c[C_OMEGA_H] + mass * wdot / c[C_HOVER_DEN]  # (2.17)-(2.18)
-            w1 = min(max(base - d1 + d2, 0.0), omax)  # MIXER (2.16), clipped to [0, omega_max]
-            w2 = min(max(base - d0 - d2, 0.0), omax)
-            w3 = min(max(base + d1 + d2, 0.0), omax)
-            w4 = min(max(base + d0 - d2, 0.0), omax)
-            mem[i, 0] = mem[i, 0] + Tc * err0
-            mem[i, 1] = mem[i, 1] + Tc * err1
-            mem[i, 2] = mem[i, 2] + Tc * err2
-            mem[i, 3], mem[i, 4], mem[i, 5] = phi_d, theta_d, psi
-            s1, s2, s3, s4 = w1 * w1, w2 * w2, w3 * w3, w4 * w4  # rotor wrench (2.19)-(2.20)
-            mu = c[C_K] * (s1 + s2 + s3 + s4)
-            t0 = c[C_LK] * (s4 - s2)
-            t1 = c[C_LK] * (s3 - s1)
-            t2 = c[C_D] * (s1 + s3 - s2 - s4)
+                # attitude loop (2.14): Euler-rate backward differences, wrapped yaw difference
+                if k > 0:
+                    e0 = (phi_d - mem[i, 3]) / Tc
+                    e1 = (theta_d - mem[i, 4]) / Tc
+                    e2 = wrap(psi - mem[i, 5]) / Tc
+                else:
+                    e0 = e1 = e2 = 0.0
+                sfd, cfd, std, ctd = math.sin(phi_d), math.cos(phi_d), math.sin(theta_d), math.cos(theta_d)
+                rd0 = e0 - std * e2
+                rd1 = cfd * e1 + ctd * sfd * e2
+                rd2 = -sfd * e1 + ctd * cfd * e2
+                err0 = phi_d - x[i, 6]
+                err1 = theta_d - x[i, 7]
+                err2 = wrap(psi - x[i, 8])
+                # PID (2.15), integral used before its update
+                d0 = P[0] * err0 + D[0] * (rd0 - x[i, 9]) + Ig[0] * mem[i, 0]
+                d1 = P[1] * err1 + D[1] * (rd1 - x[i, 10]) + Ig[1] * mem[i, 1]
+                d2 = P[2] * err2 + D[2] * (rd2 - x[i, 11]) + Ig[2] * mem[i, 2]
+                base = c[C_OMEGA_H] + mass * wdot / c[C_HOVER_DEN]  # (2.17)-(2.18)
+                w1 = min(max(base - d1 + d2, 0.0), omax)  # MIXER (2.16), clipped to [0, omega_max]
+                w2 = min(max(base - d0 - d2, 0.0), omax)
+                w3 = min(max(base + d1 + d2, 0.0), omax)
+                w4 = min(max(base + d0 - d2, 0.0), omax)
+                mem[i, 0] = mem[i, 0] + Tc * err0
+                mem[i, 1] = mem[i, 1] + Tc * err1
+                mem[i, 2] = mem[i, 2] + Tc * err2
+                mem[i, 3], mem[i, 4], mem[i, 5] = phi_d, theta_d, psi
+                s1, s2, s3, s4 = w1 * w1, w2 * w2, w3 * w3, w4 * w4  # rotor wrench (2.19)-(2.20)
+                mu = c[C_K] * (s1 + s2 + s3 + s4)
+                t0 = c[C_LK] * (s4 - s2)
+                t1 = c[C_LK] * (s3 - s1)
+                t2 = c[C_D] * (s1 + s3 - s2 - s4)
             if store:
                 o_euler[row, i, 0], o_euler[row, i, 1], o_euler[row, i, 2] = phi_d, theta_d, psi
                 o_thrust[row, i] = mu
@@ -223,10 +232,16 @@ def _net_steps(k0, k1, n, x, mem, kind, col, off, accm, kp, kd, group, lead_slot
             xs = (x[i, 0], x[i, 1], x[i, 2], x[i, 3], x[i, 4], x[i, 5],
                   x[i, 6], x[i, 7], x[i, 8], x[i, 9], x[i, 10], x[i, 11])
             for _ in range(ns):  # RK4 (integrate.rk4_step), mu and tau held over the control period
-                q1 = deriv(xs, mu, t0, t1, t2, c)
-                q2 = deriv(axpy(xs, h, q1), mu, t0, t1, t2, c)
-                q3 = deriv(axpy(xs, h, q2), mu, t0, t1, t2, c)
-                q4 = deriv(axpy(xs, dt, q3), mu, t0, t1, t2, c)
+                if ideal:  # the attitude held: only position and velocity move
+                    q1 = still(deriv(xs, mu, t0, t1, t2, c))
+                    q2 = still(deriv(axpy(xs, h, q1), mu, t0, t1, t2, c))
+                    q3 = still(deriv(axpy(xs, h, q2), mu, t0, t1, t2, c))
+                    q4 = still(deriv(axpy(xs, dt, q3), mu, t0, t1, t2, c))
+                else:
+                    q1 = deriv(xs, mu, t0, t1, t2, c)
+                    q2 = deriv(axpy(xs, h, q1), mu, t0, t1, t2, c)
+                    q3 = deriv(axpy(xs, h, q2), mu, t0, t1, t2, c)
+                    q4 = deriv(axpy(xs, dt, q3), mu, t0, t1, t2, c)
                 xs = rk4_end(xs, h6, q1, q2, q3, q4)
             bad = False
             for jj in range(12):

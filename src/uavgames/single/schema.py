@@ -101,8 +101,8 @@ class SimSettings(Model):
     control_dt: PosFloat = 0.002
     integrator: Literal["rk4", "euler"] = "rk4"
     inner_loop: Literal["pid", "ideal"] = "pid"
-    #: ``auto``: the compiled fast path (uavgames.sim.fast) where it runs the configuration (rk4, pid inner
-    #: loop), else the numpy reference; ``fast``: the fast path or an error; ``reference``: numpy
+    #: ``auto``: the compiled fast path (uavgames.sim.fast) where it runs the configuration (rk4), else the
+    #: numpy reference; ``fast``: the fast path or an error; ``reference``: numpy
     engine: Literal["auto", "fast", "reference"] = "auto"
     #: store a sample every sample_dt seconds (a whole multiple of control_dt dividing t_final); null: every
     #: control period (what the figures and logs show by default); none: no time series, metrics only
@@ -110,9 +110,9 @@ class SimSettings(Model):
 
     @model_validator(mode="after")
     def _engine(self) -> "SimSettings":
-        if self.engine == "fast" and (self.integrator != "rk4" or self.inner_loop != "pid"):
-            raise ValueError(f"sim.engine: fast runs integrator rk4 with inner_loop pid, not {self.integrator} "
-                             f"with {self.inner_loop}; use sim.engine: auto or reference")
+        if self.engine == "fast" and self.integrator != "rk4":
+            raise ValueError(f"sim.engine: fast integrates with rk4, not {self.integrator}; use sim.engine: auto "
+                             "or reference")
         return self
 
 
