@@ -159,6 +159,10 @@ def _panel(ax, key: str, metric: str, lines: list[Series], margins: tuple, model
         if m is not None:
             ax.axvline(m, color="k", ls="--", lw=1.2, label=f"delay margin {m:.4g} s ({model} model)")
     ax.set_ylabel(metric)
+    lo = min((float(np.nanmin(s.lo)) for s in lines), default=0.0)
+    hi = max((float(np.nanmax(s.hi)) for s in lines), default=0.0)
+    if lo > 0 and hi / lo > 1e3:  # a positive metric over more than three decades: log scale (e.g. errors
+        ax.set_yscale("log")      # that decay below a stability boundary and grow above it)
     ax.grid(True, alpha=0.3)
     if len(lines) > 1 or any(m is not None for m in margins):
         ax.legend(fontsize=7)
