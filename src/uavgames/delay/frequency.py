@@ -195,10 +195,12 @@ def _grid(w_lo: float, w_hi: float, n_grid: int) -> FloatArray:
     return np.geomspace(w_lo, w_hi, n_grid)
 
 
-def _sup_over_omega(sw: _Sweep | _CommutingSweep, w_lo: float, w_hi: float, n_grid: int) -> tuple[float, float]:
-    """max over w in [w_lo, w_hi] of rho(w): log grid + bounded Brent around the best local maxima."""
+def _sup_over_omega(sw: _Sweep | _CommutingSweep, w_lo: float, w_hi: float, n_grid: int,
+                    batched: bool = True) -> tuple[float, float]:
+    """max over w in [w_lo, w_hi] of rho(w): log grid (batched unless for the reference path) +
+    bounded Brent around the best local maxima."""
     ws = _grid(w_lo, w_hi, n_grid)
-    vals = sw.rho_many(ws) if hasattr(sw, "rho_many") else np.array([sw.rho(w) for w in ws])
+    vals = sw.rho_many(ws) if batched and hasattr(sw, "rho_many") else np.array([sw.rho(w) for w in ws])
     if not np.all(np.isfinite(vals)):
         i = int(np.flatnonzero(~np.isfinite(vals))[0])
         return math.inf, float(ws[i])
@@ -365,7 +367,8 @@ def sup_rho(
     lo, hi = _omega_range(sweeps, omega_min, omega_max)
     pos_max, w_peak = 0.0, 0.0
     for sw in sweeps:
-        v, w = sw.sup(lo, hi) if isinstance(sw, _PairSweep) else _sup_over_omega(sw, lo, hi, n_grid)
+        v, w = sw.sup(lo, hi) if isinstance(sw, _PairSweep) else _sup_over_omega(sw, lo, hi, n_grid,
+                                                                                   method != "general")
         if v > pos_max:
             pos_max, w_peak = v, w
     if A1 is None:

@@ -109,8 +109,12 @@ class _Crossings:
     brackets of a change in the number of eigenvalues outside the unit circle.
     """
 
-    def __init__(self, sw: _Sweep) -> None:
+    def __init__(self, sw: _Sweep, batched: bool = True) -> None:
         self.sw = sw
+        #: batched grid evaluation and k-section (method='auto'); else one frequency at a time and
+        #: plain bisection, exactly the reference path of before
+        self.batched = batched
+        self.sections = _SECTIONS if batched else 2
         self.cache: dict[float, ComplexArray] = {}
         self.found: list[tuple[float, complex]] = []
         self.marginal: list[float] = []
@@ -124,7 +128,7 @@ class _Crossings:
     def prefetch(self, ws: FloatArray) -> None:
         """Evaluate the sweep at all of ``ws`` in one batch (:meth:`_Sweep.eig_many`)."""
         new = [float(w) for w in ws if float(w) not in self.cache]
-        if new:
+        if new and self.batched:
             for w, mu in zip(new, self.sw.eig_many(np.array(new))):
                 self.cache[w] = mu
 
@@ -154,11 +158,14 @@ class _Crossings:
             return
         # k-section: _SECTIONS - 1 interior points in one batch, then every sub-interval across
         # which the count changes (a bisection that never loses a change between two points)
-        ws = np.geomspace(lo, hi, _SECTIONS + 1)
-        ws[0], ws[-1] = lo, hi
-        self.prefetch(ws[1:-1])
+        if self.sections == 2:
+            ws = np.array([lo, math.sqrt(lo * hi), hi])
+        else:
+            ws = np.geomspace(lo, hi, self.sections + 1)
+            ws[0], ws[-1] = lo, hi
+            self.prefetch(ws[1:-1])
         cs = [clo] + [self.count(float(w)) for w in ws[1:-1]] + [chi]
-        for i in range(_SECTIONS):
+        for i in range(self.sections):
             self.bisect(float(ws[i]), float(ws[i + 1]), cs[i], cs[i + 1], depth + 1, rtol, out)
 
     def resolved(self, wa: float, wb: float, ca: int, cb: int) -> bool:
@@ -220,12 +227,13 @@ class _Crossings:
                 self.record(math.sqrt(lo * hi), range(min(clo, chi), max(clo, chi)))
 
 
-def _unit_crossings(sw: _Sweep, ws: FloatArray) -> tuple[list[tuple[float, complex]], list[float]]:
+def _unit_crossings(sw: _Sweep, ws: FloatArray, batched: bool = True
+                    ) -> tuple[list[tuple[float, complex]], list[float]]:
     """Frequencies where an eigenvalue of the sweep matrix has modulus 1, with that eigenvalue;
     and the frequencies of unresolved (marginal) brackets."""
     if sw.r == 0:
         return [], []
-    cr = _Crossings(sw)
+    cr = _Crossings(sw, batched)
     cr.prefetch(ws)
     counts = [cr.count(float(w)) for w in ws]
     dists = [cr.dist(float(w)) for w in ws]
@@ -395,7 +403,7 @@ def delay_margin(
     if at_zero is not None:
         return at_zero
     parts = _parts(A0m, A1m, method)
-    cands, note, (lo, hi), paths = _crossing_candidates(parts, dist, n_grid, omega_min, omega_max)
+    cands, note, (lo, hi), paths = _crossing_candidates(parts, dist, n_grid, omega_min, omega_max, method)
     if not cands:
         return DelayMarginResult(
             math.inf, math.nan, True, True, (), None, None, "frequency-sweep", dist,
@@ -420,7 +428,8 @@ def delay_margin(
 
 
 def _crossing_candidates(
-    parts: list[_Part], dist: bool, n_grid: int, omega_min: float | None, omega_max: float | None
+    parts: list[_Part], dist: bool, n_grid: int, omega_min: float | None, omega_max: float | None,
+    method: str = "auto",
 ) -> tuple[list[tuple[float, float]], str, tuple[float, float], tuple[str, ...]]:
     """Every crossing ``(tau, omega)`` of the factors of ``det Delta`` (and, distributed, through
     ``s = 0``), sorted, the smallest ones polished on the factor they belong to; the note on
@@ -448,7 +457,7 @@ def _crossing_candidates(
         lo, hi = _omega_range([sw], omega_min, omega_max)
         los.append(lo)
         his.append(hi)
-        found, marg = _unit_crossings(sw, _grid(lo, hi, n_grid))
+        found, marg = _unit_crossings(sw, _grid(lo, hi, n_grid), batched=method != "general")
         marginal.extend(marg)
         for w, mu in found:
             th = float(np.angle(mu)) % (2 * np.pi)
