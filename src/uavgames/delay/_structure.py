@@ -30,6 +30,7 @@ form) or ``'general'`` (the collocation / frequency sweep on the block).
 
 from __future__ import annotations
 
+import hashlib
 import math
 from dataclasses import dataclass, field
 
@@ -198,22 +199,55 @@ def _components(A: FloatArray, strong: bool) -> list[NDArray[np.int64]]:
     return [np.flatnonzero(labels == c) for c in range(ncomp)]
 
 
+_NORM_CACHE: dict[tuple, float] = {}
+
+
 def _norm2(A: FloatArray) -> float:
-    """``||A||_2``, the largest over the decoupled diagonal blocks (exact: block diagonal)."""
+    """``||A||_2``, the largest over the decoupled diagonal blocks (exact: block diagonal).
+
+    Blocks above 128 rows: the largest singular value by Lanczos on the sparse block
+    (``scipy.sparse.linalg.svds``, to rounding; a dense SVD if it fails).  The last few results
+    are cached by the bytes of ``A`` (one analysis asks for the same norms many times).
+    """
     if A.shape[0] <= 64:
         return float(np.linalg.norm(A, 2))
+    key = (A.shape, hashlib.blake2b(np.ascontiguousarray(A).tobytes(), digest_size=16).digest())
+    if key in _NORM_CACHE:
+        return _NORM_CACHE[key]
     best = 0.0
     for idx in _components((A != 0) | (A.T != 0), strong=False):
-        best = max(best, float(np.linalg.norm(A[np.ix_(idx, idx)], 2)))
+        best = max(best, _block_norm2(A[np.ix_(idx, idx)]))
+    if len(_NORM_CACHE) > 16:
+        _NORM_CACHE.clear()
+    _NORM_CACHE[key] = best
     return best
 
 
+def _block_norm2(B: FloatArray) -> float:
+    if B.shape[0] > 128 and np.count_nonzero(B) < 0.2 * B.size:
+        try:
+            from scipy.sparse.linalg import svds
+
+            v = svds(csr_matrix(B), k=1, tol=0, return_singular_vectors=False, random_state=0)
+            if np.all(np.isfinite(v)):
+                return float(v[0])
+        except Exception:  # noqa: BLE001 - ARPACK not converged: the dense SVD below
+            pass
+    return float(np.linalg.norm(B, 2))
+
+
 def _sigma_min(A: FloatArray) -> float:
-    """Smallest singular value, the smallest over the decoupled diagonal blocks (exact)."""
+    """Smallest singular value, the smallest over the decoupled diagonal blocks (exact; cached
+    as :func:`_norm2`)."""
     if A.shape[0] <= 64:
         return float(np.linalg.svd(A, compute_uv=False)[-1])
-    return min(float(np.linalg.svd(A[np.ix_(i, i)], compute_uv=False)[-1])
-               for i in _components((A != 0) | (A.T != 0), strong=False))
+    key = ("min", A.shape, hashlib.blake2b(np.ascontiguousarray(A).tobytes(), digest_size=16).digest())
+    if key not in _NORM_CACHE:
+        if len(_NORM_CACHE) > 16:
+            _NORM_CACHE.clear()
+        _NORM_CACHE[key] = min(float(np.linalg.svd(A[np.ix_(i, i)], compute_uv=False)[-1])
+                               for i in _components((A != 0) | (A.T != 0), strong=False))
+    return _NORM_CACHE[key]
 
 
 def _abscissa(A: FloatArray) -> float:
