@@ -38,8 +38,12 @@ def constants(params: QuadrotorParams) -> np.ndarray:
 
 @numba.njit(cache=True, fastmath=False, inline="always")
 def wrap(a):
-    """``wrap_angle``: pi - mod(pi - a, 2 pi)."""
-    return _PI - (_PI - a) % _TWO_PI  # numba's float % is CPython's, which is numpy's np.mod
+    """``wrap_angle``: pi - mod(pi - a, 2 pi).  ``mod(x, 2 pi)`` is ``x`` itself for ``0 <= x < 2 pi`` (the
+    usual case: ``a`` a small angle difference), so only other values pay for the modulo."""
+    x = _PI - a
+    if 0.0 <= x < _TWO_PI:
+        return _PI - x
+    return _PI - x % _TWO_PI  # numba's float % is CPython's, which is numpy's np.mod
 
 
 @numba.njit(cache=True, fastmath=False, inline="always")
