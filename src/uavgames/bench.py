@@ -22,6 +22,7 @@ import os
 import platform
 import subprocess
 import sys
+import tempfile
 import time
 
 import numba
@@ -244,8 +245,9 @@ def crazyflow_rates(agents: list[int], steps: int = 200) -> list[dict] | None:
     process (JAX wants its own, and ``SCIPY_ARRAY_API=1`` set before scipy loads); None when the optional
     extra ``uavgames[bench]`` is not installed."""
     env = dict(os.environ, SCIPY_ARRAY_API="1")
-    proc = subprocess.run([sys.executable, "-c", _CRAZYFLOW_CHILD, str(steps), *map(str, agents)], env=env,
-                          capture_output=True, text=True, timeout=3600)
+    with tempfile.TemporaryDirectory() as cwd:  # MuJoCo may write MUJOCO_LOG.TXT into its working folder
+        proc = subprocess.run([sys.executable, "-c", _CRAZYFLOW_CHILD, str(steps), *map(str, agents)], env=env,
+                              capture_output=True, text=True, timeout=3600, cwd=cwd)
     if proc.returncode != 0:
         raise RuntimeError("Crazyflow is installed but its benchmark failed: "
                            + (proc.stderr.strip().splitlines() or ["no output"])[-1])
