@@ -29,7 +29,7 @@ def test_bench_json_shape_and_agreement(monkeypatch):
 
 
 def test_memory_probe_counts_stored_samples():
-    rows = bench.memory_per_agent(agents=(200,), seconds=0.2)
+    rows = bench.memory_per_agent(agents=(200,), seconds=0.2, samples=("all", "none"))
     stored, none = rows
     assert stored["samples"] == "all" and none["samples"] == "none"
     # 101 stored samples x 256 bytes per agent is ~26 kB; metrics only keeps a few hundred bytes per agent

@@ -7,7 +7,8 @@
 * ``formation_tick``: p50 / p99 wall time of one 500 Hz tick of a 100-agent formation (a random digraph
   with 20 ms link delays and 10 % Bernoulli loss) through the fast path's kernel, call overhead included;
 * ``memory``: peak resident memory per agent of fast-path runs in a fresh process, with every sample
-  stored and with metrics only (``sim.sample_dt: none``);
+  stored, with every sample streamed out but not kept (``sim.keep_samples: false``), and with metrics
+  only (``sim.sample_dt: none``);
 * ``crazyflow``: world-steps per second of Crazyflow (state control at 500 Hz, one drone per world, CPU),
   when the optional extra ``uavgames[bench]`` is installed, and the ratio to the fast path.
 
@@ -176,9 +177,16 @@ ref, x0 = _trackers(n)
 with open("/proc/self/clear_refs", "w") as f:  # reset the peak (VmHWM) to the present (Linux)
     f.write("5")
 base = status("VmRSS")
-cfg = SimConfig(t_final=seconds, stop_on="all", sample_dt=None if sample == "all" else "none")
+class Null:  # a sink that drops what it gets (the samples stream out, as into a log)
+    def start(self, *a):
+        pass
+    def add(self, s):
+        pass
+cfg = SimConfig(t_final=seconds, stop_on="all", sample_dt="none" if sample == "none" else None,
+                keep_samples=sample != "stream")
 t0 = time.perf_counter()
-res = simulate_fast(QuadrotorParams(), BacksteppingGains(), AttitudePID(), ref, x0, cfg)
+res = simulate_fast(QuadrotorParams(), BacksteppingGains(), AttitudePID(), ref, x0, cfg,
+                    sink=Null() if sample == "stream" else None)
 wall = time.perf_counter() - t0
 peak = status("VmHWM")
 print(json.dumps({"agents": n, "seconds": seconds, "samples": sample, "peak_rss_bytes": peak, "base_rss_bytes": base,
@@ -188,8 +196,9 @@ print(json.dumps({"agents": n, "seconds": seconds, "samples": sample, "peak_rss_
 
 
 def memory_per_agent(agents: tuple[int, ...] = (1000, 10000), seconds: float = 2.0,
-                     samples: tuple[str, ...] = ("all", "none")) -> list[dict]:
-    """Peak resident memory of a fast-path run in a fresh process (``samples``: every sample stored, or none):
+                     samples: tuple[str, ...] = ("all", "stream", "none")) -> list[dict]:
+    """Peak resident memory of a fast-path run in a fresh process (``samples``: every sample stored; every
+    sample streamed out and not kept, ``keep_samples=False``; or none):
     the peak (Linux VmHWM, reset after the imports, the kernel load and the set-up) and its excess over the
     resident memory before the run, per agent."""
     out = []

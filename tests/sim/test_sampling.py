@@ -107,3 +107,38 @@ def test_streamed_samples_are_decimated_in_both_engines():
         res = sim(P, PID, TrackingLaw(ref, G, P), x0, cfg, sink=sink)
         np.testing.assert_allclose(sink.t, res.t, atol=1e-12)
         np.testing.assert_allclose(res.t, np.arange(11) * 0.1, atol=1e-12)
+
+
+@pytest.mark.parametrize("sample_dt", [None, 0.01])
+def test_streamed_not_kept_samples_reach_the_sink_and_memory_stays_bounded(monkeypatch, sample_dt):
+    """keep_samples=False: every sample goes to the sink through a small reused buffer; the result keeps none
+    and reports the same metrics."""
+    from uavgames.sim import fast
+
+    monkeypatch.setattr(fast, "STREAM_ROWS", 37)  # a buffer much smaller than the run
+
+    class Sink:
+        def __init__(self):
+            self.t, self.states = [], []
+
+        def start(self, *a):
+            pass
+
+        def add(self, s):
+            self.t.append(np.array(s.t))
+            self.states.append(np.array(s.states))
+
+    ref, x0 = _trackers(n=3)
+    kept = SimConfig(t_final=1.0, sample_dt=sample_dt)
+    want = simulate_law_fast(P, PID, TrackingLaw(ref, G, P), x0, kept)
+    sink = Sink()
+    got = simulate_law_fast(P, PID, TrackingLaw(ref, G, P), x0, dataclasses.replace(kept, keep_samples=False),
+                            sink=sink)
+    assert got.t.size == 0 and got.sample_every == 0 and got.t_last == pytest.approx(1.0)
+    np.testing.assert_array_equal(np.concatenate(sink.t), want.t)
+    np.testing.assert_array_equal(np.concatenate(sink.states), want.states)
+    assert max(len(b) for b in sink.t) <= 37
+    _metrics_close(tracking_metrics(got), tracking_metrics(want))
+    ref_run = simulate_law(P, PID, TrackingLaw(ref, G, P), x0, dataclasses.replace(kept, keep_samples=False))
+    assert ref_run.t.size == 0
+    _metrics_close(tracking_metrics(ref_run), tracking_metrics(want))

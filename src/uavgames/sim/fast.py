@@ -34,7 +34,7 @@ import numpy as np
 from uavgames.errors import UnsupportedError
 from uavgames.models.layout import N_STATE
 from uavgames.sim.compiled import constants
-from uavgames.sim.guard import FAST_STEP_BUDGET, FLUSH_SAMPLES, FLUSH_SECONDS, check_budget
+from uavgames.sim.guard import BYTES_PER_AGENT_SAMPLE, FAST_STEP_BUDGET, FLUSH_SAMPLES, FLUSH_SECONDS, check_budget
 from uavgames.sim.laws import OffsetReference, TrackingLaw
 from uavgames.sim.network import (FAIL_COMMAND, FAIL_FORCE, FAIL_INFEASIBLE, FAIL_STATE, FOLLOWER, LEADER, MET_COUNT,
                                   MET_LAST, MET_MARK, MET_MAX, MET_SUM_SQ, MET_THRUST, MET_TILT, MET_WINDOW, N_MET,
@@ -48,6 +48,10 @@ __all__ = ["check_supported", "compile_kernel", "simulate_fast", "simulate_law_f
 
 #: networks with fewer nodes than this run the serial kernel (a parallel region per step costs more there)
 SERIAL_BELOW = 64
+#: at most this many samples, and this many bytes of them, are held in memory when they only stream out
+#: (``SimConfig.keep_samples`` False)
+STREAM_ROWS = 1000
+STREAM_BYTES = 256 * 2**20
 #: wall time of one chunk of steps the driver aims at [s] (progress, streaming and the stop flag between)
 CHUNK_SECONDS = 0.25
 _ARRAYS = ("states", "pos_ref", "vel_ref", "force_des", "euler_des", "thrust", "torque", "rotor_speed")
@@ -110,6 +114,13 @@ def _no_links(m: int):
     return dict(rp=np.zeros(m + 1, dtype=np.int64), esrc=np.zeros(0, dtype=np.int64), ew=z, eoff=np.zeros((0, 3)),
                 etau=z, eamp=z, ephase=z, period=1.0, sinus=False, interp=np.zeros(0, dtype=np.bool_),
                 delivered=np.ones((1, 0), dtype=np.bool_), deg=np.zeros(m), every=1, Tp=1.0, depth=1)
+
+
+def _held(cfg: SimConfig, agents: int = 1) -> int:
+    """Samples a fast-path run of ``agents`` holds in memory at once."""
+    if cfg.keep_samples:
+        return cfg.n_samples
+    return min(cfg.n_samples, STREAM_ROWS, max(1, STREAM_BYTES // (agents * BYTES_PER_AGENT_SAMPLE)))
 
 
 def _tracking_net(law: TrackingLaw, times: np.ndarray, na: int) -> _Net | None:
@@ -205,10 +216,13 @@ class _Run:
         n, m = cfg.n_control, x0.shape[0]
         self.net, self.cfg, self.n = net, cfg, n
         link_bytes = net.depth * m * 6 * 8 + net.delivered.nbytes + m * (N_MET + 6 + N_STATE) * 8
-        check_budget(cfg.n_samples, (m,), n * cfg.substeps, cfg.control_dt, cfg.dt, step_budget=FAST_STEP_BUDGET,
+        check_budget(_held(cfg, m), (m,), n * cfg.substeps, cfg.control_dt, cfg.dt, step_budget=FAST_STEP_BUDGET,
                      extra_bytes=link_bytes)
         self.every = cfg.sample_every
-        self.out = {name: np.empty((cfg.n_samples, m) + _TAILS[name]) for name in _ARRAYS}
+        self.keep = cfg.keep_samples
+        self.cap = _held(cfg, m)  # rows held in memory
+        self.row0 = 0  # sample index of buffer row 0 (moves on as a buffer of streamed samples is reused)
+        self.out = {name: np.empty((self.cap, m) + _TAILS[name]) for name in _ARRAYS}
         self.mets = np.zeros((m, N_MET))
         times = np.arange(n + 1) * cfg.control_dt
         self.k_window = int(np.argmax(times >= times[-1] - cfg.hover_window))  # first step of the hover window
@@ -239,7 +253,8 @@ class _Run:
                     net.group, net.lead_slot, net.rp, net.esrc, net.ew, net.eoff, net.etau, net.eamp, net.ephase,
                     net.period, net.sinus, net.interp, net.delivered, net.deg, self.hist, self.lead_state, net.every,
                     net.Tp, net.pos, net.vel, net.acc, net.yaw, c, P, D, Ig, cfg.inner_loop == "ideal", bounds,
-                    float(cfg.control_dt), float(cfg.dt), int(cfg.substeps), self.every, self.mets, self.k_window,
+                    float(cfg.control_dt), float(cfg.dt), int(cfg.substeps), self.every, self.row0, self.mets,
+                    self.k_window,
                     self.k_mark, self.gfail, self.gpend, self.fail_step, self.fail_code,
                     o["states"], o["pos_ref"], o["vel_ref"], o["force_des"], o["euler_des"], o["thrust"],
                     o["torque"], o["rotor_speed"])
@@ -251,6 +266,8 @@ class _Run:
         k, chunk, sent, last_flush = 0, 8, 0, time.monotonic()
         while k <= self.n:
             k1 = min(self.n + 1, k + chunk)
+            if not self.keep and self.every:  # no more samples than the buffer holds
+                k1 = min(k1, (self.row0 + self.cap) * self.every)
             t0 = time.perf_counter()
             self.steps(k, k1)
             took = time.perf_counter() - t0
@@ -259,10 +276,12 @@ class _Run:
             if stop_on_failure and self.gpend.any():
                 return k, False
             done = self.stored(k)
-            if sink is not None and done > sent and (done - sent >= FLUSH_SAMPLES or k > self.n
+            if sink is not None and done > sent and (done - sent >= FLUSH_SAMPLES or k > self.n or not self.keep
                                                      or time.monotonic() - last_flush >= FLUSH_SECONDS):
                 sink.add(self.rows(sent, done))
                 sent, last_flush = done, time.monotonic()
+            if not self.keep:  # the buffer's samples are out (or nobody wanted them): reuse it
+                self.row0 = done
             if progress is not None:
                 progress(min(1.0, k / max(self.n, 1)))
             if k <= self.n and stop is not None and stop.is_set():
@@ -276,9 +295,10 @@ class _Run:
         return (k + self.every - 1) // self.every if self.every else 0
 
     def rows(self, r0: int, r1: int, nodes=slice(None)):
-        """Stored samples ``r0 <= r < r1`` (of steps ``r * sample_every``)."""
+        """Stored samples ``r0 <= r < r1`` (of steps ``r * sample_every``), from the buffer."""
         times = np.arange(r0, r1) * (self.every * self.cfg.control_dt)
-        return _Rows(times, **{name: self.out[name][r0:r1, nodes] for name in _ARRAYS})
+        b0, b1 = r0 - self.row0, r1 - self.row0
+        return _Rows(times, **{name: self.out[name][b0:b1, nodes] for name in _ARRAYS})
 
     def running(self, nodes=slice(None)) -> RunningMetrics:
         m = self.mets[nodes]
@@ -337,14 +357,15 @@ class _Counting:
 
 def _result(run: _Run, k_last: int, nodes, exit_reason: ExitReason, message: str, independent: bool) -> SimResult:
     cfg = run.cfg
-    rows = run.rows(0, run.stored(k_last + 1), nodes)
+    rows = run.rows(0, run.stored(k_last + 1), nodes) if run.keep else run.rows(run.row0, run.row0, nodes)
     na = rows.states.shape[1]
     agent_exit = np.full(na, ExitReason.FINISHED.value, dtype=object)
     agent_t_end = np.full(na, float(run.n * cfg.control_dt))
     exit_reason, message = _final_exit(exit_reason, message, None, independent, agent_exit, agent_t_end,
                                        float(k_last * cfg.control_dt), np.ones(na, dtype=bool))
     return SimResult(**vars(rows), exit_reason=exit_reason, message=message, dt=cfg.dt, control_dt=cfg.control_dt,
-                     agent_exit=agent_exit.astype(str), agent_t_end=agent_t_end, sample_every=run.every,
+                     agent_exit=agent_exit.astype(str), agent_t_end=agent_t_end,
+                     sample_every=run.every if run.keep else 0,
                      running=run.running(nodes), t_last=float(k_last * cfg.control_dt))
 
 
@@ -359,7 +380,7 @@ def simulate_law_fast(params, pid, law, x0: np.ndarray, config: SimConfig | None
     check_supported(law, cfg)
     x0 = _initial_states(x0)
     n, na = cfg.n_control, x0.shape[0]
-    check_budget(cfg.n_samples, (na,), n * cfg.substeps, cfg.control_dt, cfg.dt, step_budget=FAST_STEP_BUDGET)
+    check_budget(_held(cfg, na), (na,), n * cfg.substeps, cfg.control_dt, cfg.dt, step_budget=FAST_STEP_BUDGET)
     times = np.arange(n + 1) * cfg.control_dt
     spare = copy.deepcopy(law)  # the reference's redo draws the same losses and phases
     if type(law) is TrackingLaw:
@@ -377,12 +398,13 @@ def simulate_law_fast(params, pid, law, x0: np.ndarray, config: SimConfig | None
     run = _Run(net, params, pid, x0, cfg)
     k_last, interrupted = run.advance(progress, counted, stop)
     if run.gpend.any() and cfg.stop_on == "any" and type(law) is not TrackingLaw:
-        res = _replay_failed(params, pid, spare, x0, cfg)  # a failed formation: ended the reference's way
+        # a failed formation: ended the reference's way, its samples (at sample_dt) streamed from where they stopped
+        res = _replay_failed(params, pid, spare, x0, dataclasses.replace(cfg, keep_samples=True))
         if sink is not None:
             _Resumed(sink, counted.sent).add(_Rows(*(getattr(res, f) for f in _Rows.__dataclass_fields__)))
         if progress is not None:
             progress(1.0)
-        return res
+        return res if cfg.keep_samples else decimate(res, cfg)
     if run.gpend.any():  # a node failed: the reference's exit handling decides the result
         done = [0.0]
 
@@ -420,7 +442,8 @@ def simulate_many_fast(params, pid, laws: list, x0s: list, config: SimConfig) ->
     x0s = [_initial_states(x) for x in x0s]
     n = cfg.n_control
     sizes = [x.shape[0] for x in x0s]
-    check_budget(cfg.n_samples, (sum(sizes),), n * cfg.substeps, cfg.control_dt, cfg.dt, step_budget=FAST_STEP_BUDGET)
+    check_budget(_held(cfg, sum(sizes)), (sum(sizes),), n * cfg.substeps, cfg.control_dt, cfg.dt,
+                 step_budget=FAST_STEP_BUDGET)
     spares = [copy.deepcopy(law) for law in laws]
     for law, x in zip(laws, x0s):
         if x.shape[0] != law.formation.n + 1:
@@ -470,7 +493,7 @@ def _replay_failed(params, pid, law, x0: np.ndarray, cfg: SimConfig) -> SimResul
     step, the checks in the reference's order, the same messages and stored samples), then decimated as the
     reference decimates.  A failure at step 0 (the reference raises) or ``stop_on="all"`` is left to the
     reference itself."""
-    full = dataclasses.replace(cfg, sample_dt=None)
+    full = dataclasses.replace(cfg, sample_dt=None, keep_samples=True)
     spare = copy.deepcopy(law)
     times = np.arange(cfg.n_control + 1) * cfg.control_dt
     run = _Run(_formation_net([law], times, cfg.n_control), params, pid, x0, full)

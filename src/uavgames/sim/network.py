@@ -52,15 +52,16 @@ _TWO_PI = 2.0 * math.pi
 def _net_steps(k0, k1, n, x, mem, kind, col, off, accm, kp, kd, group, lead_slot,
                rp, esrc, ew, eoff, etau, eamp, ephase, period, sinus, interp, delivered, deg,
                hist, lead_state, every, Tp,
-               pos, vel, acc, yaw, c, P, D, Ig, ideal, bounds, Tc, dt, ns, store_every,
+               pos, vel, acc, yaw, c, P, D, Ig, ideal, bounds, Tc, dt, ns, store_every, row0,
                mets, k_window, k_mark,
                gfail, gpend, fail_step, fail_code,
                o_states, o_pos_ref, o_vel_ref, o_force, o_euler, o_thrust, o_torque, o_rotor):
     """Control steps ``k0 <= k < k1`` of every node (see the module doc); ``n`` is the last step of the run.
 
     State ``x`` (M, 12) and memory ``mem`` (M, 6: PID integrals, previous desired Euler angles) are
-    updated in place; samples ``k % store_every == 0`` go to row ``k // store_every`` of the outputs
-    (``store_every`` 0: none).  ``mets`` (M, 8) accumulates every step's running metrics (columns
+    updated in place; samples ``k % store_every == 0`` go to row ``k // store_every - row0`` of the outputs
+    (``store_every`` 0: none; ``row0`` > 0 when the outputs are a buffer reused while the samples stream
+    out).  ``mets`` (M, 8) accumulates every step's running metrics (columns
     ``MET_*``: sum of squared and max position errors, the last error, max tilt, thrust sum and count from
     step ``k_window`` on, the error at step ``k_mark``, the number of steps)."""
     depth = hist.shape[0]
@@ -72,7 +73,7 @@ def _net_steps(k0, k1, n, x, mem, kind, col, off, accm, kp, kd, group, lead_slot
         last = k // every  # newest packet sent
         cur = k % 2
         store = store_every > 0 and k % store_every == 0
-        row = k // store_every if store_every > 0 else 0
+        row = k // store_every - row0 if store_every > 0 else 0
         for g in range(gfail.shape[0]):  # a group whose node failed in step k - 1 stops now: all its nodes
             if gpend[g]:                 # finish the step in which one failed (the reference's exit needs them)
                 gfail[g] = 1

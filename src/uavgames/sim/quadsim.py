@@ -75,6 +75,10 @@ class SimConfig:
         ``t_final``; checked); None: every control period; ``"none"``: no time series, metrics only.
         The controller and integrator run at their own rates whatever it is, and the metrics
         (:attr:`SimResult.running`) cover every control period.
+    keep_samples : bool
+        False: the samples only stream into the run's sink (the MCAP log) and are not kept, so memory does not
+        grow with the run's length (compiled fast path; the numpy reference keeps its arrays until the end);
+        the result then has no time series, only the running metrics.
     hover_window : float
         The running metrics' thrust average covers the last ``hover_window`` seconds of the run.
     t_mark : float or None
@@ -93,6 +97,7 @@ class SimConfig:
     attitude_limit: float = float(np.pi / 2 - 1e-3)
     stop_on: str = "any"
     sample_dt: float | str | None = None
+    keep_samples: bool = True
     hover_window: float = 2.0
     t_mark: float | None = None
 
@@ -116,6 +121,8 @@ class SimConfig:
             raise ValueError(f"inner_loop must be 'pid' or 'ideal', got {self.inner_loop!r}")
         if isinstance(self.sample_dt, str) and self.sample_dt != "none":
             raise RateError(f"sample_dt must be a time in seconds, 'none' or None; got {self.sample_dt!r}")
+        if not isinstance(self.keep_samples, bool):
+            raise ValueError(f"keep_samples must be True or False, got {self.keep_samples!r}")
         if self.sample_dt is not None and self.sample_dt != "none":
             if not (np.isfinite(self.sample_dt) and self.sample_dt > 0):
                 raise RateError(f"sample_dt must be a positive finite time in seconds, got {self.sample_dt!r}")
@@ -420,11 +427,15 @@ def _run(
 
 
 def decimate(result: SimResult, cfg: SimConfig) -> SimResult:
-    """``result`` (every control period stored) with only every ``cfg.sample_every``-th sample kept and its
-    running metrics computed from all of them; unchanged when every sample is to be kept."""
-    every = cfg.sample_every
-    if every == 1:
+    """``result`` with only every ``cfg.sample_every``-th sample kept (none without ``keep_samples``) and its
+    running metrics computed from all of them; unchanged when every sample is to be kept.  ``result`` stores
+    every control period, or is already decimated by ``cfg.sample_every`` (then only dropping is left)."""
+    every = cfg.sample_every if cfg.keep_samples else 0
+    if every == 1 or (result.sample_every == every):
         return result
+    if result.sample_every != 1:  # already decimated: keep its running metrics, drop the samples
+        empty = {f: getattr(result, f)[:0] for f in _Buffers.__dataclass_fields__}
+        return dataclasses.replace(result, **empty, sample_every=0)
     from uavgames.sim.metrics import running_from_samples
 
     running = running_from_samples(result, hover_window=cfg.hover_window, t_mark=cfg.t_mark)

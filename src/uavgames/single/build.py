@@ -37,7 +37,7 @@ def vehicle_stack(scn) -> tuple[QuadrotorParams, BacksteppingGains, AttitudePID,
     pid = AttitudePID(P=p.P, D=p.D, I=p.I)
     s = scn.sim
     cfg = SimConfig(t_final=s.t_final, dt=s.dt, control_dt=s.control_dt, integrator=s.integrator,
-                    inner_loop=s.inner_loop, sample_dt=s.sample_dt)
+                    inner_loop=s.inner_loop, sample_dt=s.sample_dt, keep_samples=s.keep_samples)
     return params, gains, pid, cfg
 
 

@@ -9,7 +9,7 @@ from pydantic import model_validator
 
 from uavgames.single.build import Built, build
 from uavgames.constants import G
-from uavgames.core.schema import (FiniteFloat, Model, NonNegFloat, NonNegVec3, PosFloat, PosVec3, ScenarioHeader, Vec3,
+from uavgames.core.schema import (Bool, FiniteFloat, Model, NonNegFloat, NonNegVec3, PosFloat, PosVec3, ScenarioHeader, Vec3,
                                   no_effect)
 
 __all__ = ["VehicleConfig", "PIDConfig", "GainsConfig", "TrajectoryConfig", "InitialConfig", "SimSettings",
@@ -107,6 +107,9 @@ class SimSettings(Model):
     #: store a sample every sample_dt seconds (a whole multiple of control_dt dividing t_final); null: every
     #: control period (what the figures and logs show by default); none: no time series, metrics only
     sample_dt: PosFloat | Literal["none"] | None = None
+    #: false: the samples stream into the run's MCAP log and are not kept in memory (no figures; memory does
+    #: not grow with the run's length on the fast path)
+    keep_samples: Bool = True
 
     @model_validator(mode="after")
     def _engine(self) -> "SimSettings":
