@@ -7,6 +7,7 @@ of mutmut's configuration reader:
     python tools/mutation.py [--only GLOB ...] [--tests PATH ...] -- run --max-children 1 [MUTANT_GLOB]
     python tools/mutation.py -- results          # or any other mutmut command
     python tools/mutation.py --summary           # killed / survived / timeout per module
+    python tools/mutation.py --mutants-dir out/mutants-graphs --only ... -- run ...   # a separate folder
 
 e.g. the linalg module alone, with its own tests::
 
@@ -26,7 +27,7 @@ import sys
 from pathlib import Path
 
 
-def _override(only: list[str], tests: list[str]) -> None:
+def _override(only: list[str], tests: list[str], mutants_dir: str | None = None) -> None:
     import mutmut.configuration as conf
 
     real = conf._config_reader
@@ -39,6 +40,8 @@ def _override(only: list[str], tests: list[str]) -> None:
                 return only
             if key == "pytest_add_cli_args_test_selection" and tests:
                 return tests
+            if key == "mutants_dir" and mutants_dir:
+                return mutants_dir
             return s(key, default)
 
         return get
@@ -68,10 +71,15 @@ def main(argv: list[str]) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--only", nargs="*", default=[], help="only_mutate globs (default: pyproject's)")
     p.add_argument("--tests", nargs="*", default=[], help="test selection (default: pyproject's)")
+    p.add_argument("--pytest-arg", action="append", default=[],
+                   help="one more pytest argument of the test selection, e.g. --pytest-arg=--deselect=TEST_ID")
+    p.add_argument("--mutants-dir", default=None,
+                   help="mutants folder (default: pyproject's out/mutants); one per partial run keeps each run's "
+                        "verdicts, since a changed test selection invalidates the cached ones")
     p.add_argument("--summary", action="store_true", help="print killed/survived/timeout per module")
     a = p.parse_args(ours)
     if a.summary:
-        for module, c in sorted(summary().items()):
+        for module, c in sorted(summary(Path(a.mutants_dir or "out/mutants")).items()):
             total = sum(c.values())
             if not total:
                 continue
@@ -81,7 +89,7 @@ def main(argv: list[str]) -> int:
                   f"score {100.0 * killed / total:5.1f} % (of tested: "
                   f"{100.0 * killed / max(killed + c['survived'] + c['timeout'], 1):5.1f} %)")
         return 0
-    _override(a.only, a.tests)
+    _override(a.only, a.tests + a.pytest_arg, a.mutants_dir)
     from mutmut.__main__ import cli
 
     return cli.main(args=theirs, prog_name="mutmut", standalone_mode=False) or 0
