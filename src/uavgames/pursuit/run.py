@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -130,8 +131,20 @@ def run(scn, progress: Progress | None = None) -> PursuitRun:
     reason = g.exit_reason[0]
     message = (f"captured at t = {g.t_capture[0]:.6g} s" if reason is GameExit.CAPTURED
                else f"{reason.value} at t = {g.t_end[0]:.6g} s, closest approach {g.min_distance[0]:.4g} m")
-    return PursuitRun(scn, reason, message, {**_metrics(b, g, bound, ev), **extra}, game=g, value=ev, bound=bound,
-                      irl=learned)
+    metrics = {**_metrics(b, g, bound, ev), **extra}  # over every step, before the samples are thinned
+    return PursuitRun(scn, reason, message, metrics, game=thin(g, b.sample_every), value=ev, bound=bound, irl=learned)
+
+
+def thin(g: KinematicResult | RigidResult, every: int) -> KinematicResult | RigidResult:
+    """``g`` with every ``every``-th stored step and the last (as the simulators' ``sample_every`` keeps)."""
+    if every == 1:
+        return g
+    k = g.t.shape[0]
+    keep = np.flatnonzero((np.arange(k) % every == 0) | (np.arange(k) == k - 1))
+    arrays = {f.name: getattr(g, f.name)[keep] for f in dataclasses.fields(g)
+              if isinstance(getattr(g, f.name), np.ndarray) and getattr(g, f.name).shape[:1] == (k,)
+              and f.name not in ("captured", "t_capture", "t_end", "min_distance")}
+    return dataclasses.replace(g, **arrays)
 
 
 def write(result: PursuitRun, out_dir: Path) -> list[Path]:

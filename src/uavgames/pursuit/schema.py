@@ -77,12 +77,24 @@ class PursuitSimSettings(Model):
 
     dt: PosFloat = 0.01
     t_final: PosFloat = 20.0
+    #: keep a sample every sample_dt seconds (a whole multiple of dt) in the result, its log and figures;
+    #: null: every step.  The metrics (capture, closest approach, maxima) cover every step whatever it is.
+    sample_dt: PosFloat | None = None
 
     @model_validator(mode="after")
     def _steps(self) -> "PursuitSimSettings":
         if not self.dt <= self.t_final / 10:
             raise ValueError(f"dt = {self.dt:g} s leaves fewer than 10 steps in t_final = {self.t_final:g} s")
+        if self.sample_dt is not None:
+            ratio = self.sample_dt / self.dt
+            if abs(ratio - round(ratio)) > 1e-9 * max(1.0, ratio) or round(ratio) < 1:
+                raise ValueError(f"sample_dt = {self.sample_dt:g} s is not a whole multiple of dt = {self.dt:g} s; "
+                                 f"use e.g. {max(1, round(ratio)) * self.dt:g}")
         return self
+
+    @property
+    def sample_every(self) -> int:
+        return 1 if self.sample_dt is None else int(round(self.sample_dt / self.dt))
 
 
 @dataclass(frozen=True)
@@ -99,6 +111,7 @@ class BuiltGame:
     irl: IrlConfig
     dt: float
     t_final: float
+    sample_every: int = 1
 
 
 class PursuitScenario(ScenarioHeader):
@@ -122,4 +135,4 @@ class PursuitScenario(ScenarioHeader):
         game = PursuitGame.from_weights(g.lambda_p, g.lambda_e, g.Q, g.R_p, g.R_e)
         return BuiltGame(game, np.array(self.players.pursuer.position, float), np.array(self.players.evader.position,
                          float), g.capture_radius, g.evader, g.dynamics, g.policy, g.irl, self.sim.dt,
-                         self.sim.t_final)
+                         self.sim.t_final, self.sim.sample_every)
