@@ -113,3 +113,10 @@ def test_lyapunov_rate_ideal_is_per_sample_for_a_batch():
     out = lyapunov_rate_ideal(x1, x2, g)
     assert out.shape == (5,)
     np.testing.assert_allclose(out, hand, rtol=1e-13)
+
+
+def test_pid_gains_are_stored_as_floats():
+    """Integer or numeric-string gains (e.g. from a YAML file) become floats, as annotated."""
+    pid = AttitudePID(P=(6, 6, 5), D=("5.54", "5.54", "7.89"))
+    assert pid.P == (6.0, 6.0, 5.0) and all(type(v) is float for v in pid.P)
+    assert pid.D == (5.54, 5.54, 7.89) and all(type(v) is float for v in pid.D)
