@@ -47,7 +47,8 @@ def test_backstepping_gain_must_be_strictly_positive():
 
 
 def test_feasible_force_threshold_is_a_fraction_of_the_weight():
-    thr = MIN_FZ_FRACTION * P.mass * P.g  # 1e-6 of the weight, about 4.6e-6 N
+    thr = MIN_FZ_FRACTION * P.weight  # 1e-6 of the weight m g, about 4.6e-6 N
+    assert P.weight == pytest.approx(P.mass * P.g, rel=1e-15)
     f = np.array([[0.0, 0.0, thr], [0.0, 0.0, thr * (1 + 1e-9)], [0.0, 0.0, 0.5 * thr], [1.0, 0.0, 2e-6]])
     np.testing.assert_array_equal(feasible_force(f, P), [False, True, False, False])
 
