@@ -80,7 +80,7 @@ def no_compute(monkeypatch):
     def refuse(*a, **k):
         raise AssertionError("the simulation ran before the output folder was checked")
 
-    monkeypatch.setattr(single_run, "simulate", refuse)
+    monkeypatch.setattr(single_run, "simulate_engine", refuse)
 
 
 def _manifest(out: Path) -> dict:
@@ -225,7 +225,7 @@ def test_full_disk_while_writing_the_summary(tmp_path, monkeypatch):
 # ------------------------------------------------------------------ budgets, refused before compute
 
 @pytest.mark.parametrize("overrides, match", [
-    (["sim.dt=1.0e-7"], "over the step budget"),
+    (["sim.dt=1.0e-8"], "over the step budget"),  # 4e9 agent-steps: over the fast path's 1e9 too
     (["sim.dt=1.0e-6", "sim.control_dt=1.0e-6"], "over the memory budget"),
 ])
 def test_budget_refused_and_the_previous_run_kept(tmp_path, overrides, match):
@@ -239,6 +239,7 @@ def test_budget_refused_and_the_previous_run_kept(tmp_path, overrides, match):
     assert "sim.t_final" in msg and "agents" in msg
     assert _snapshot(out) == kept  # nothing lost: the refused run never superseded the previous one
     assert guard.STEP_BUDGET == 50_000_000 and guard.MEMORY_BUDGET_CAP == 4 * 2**30
+    assert guard.FAST_STEP_BUDGET == 1_000_000_000
 
 
 # ------------------------------------------------------------------ reruns, run.json

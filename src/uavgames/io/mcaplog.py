@@ -62,6 +62,9 @@ except ImportError:  # pragma: no cover - depends on the environment
     _LZ4Error = ValueError
 _DECOMPRESSION_ERRORS = (_ZstdError, _LZ4Error)
 
+#: a chunk is closed at the first sample boundary after this many message bytes, so that every chunk holds
+#: whole samples (a kill mid-write then loses whole samples only, never some of one sample's topics)
+CHUNK_BYTES = 2**20
 _SCHEMA_ENCODING = "jsonschema"
 _MESSAGE_ENCODING = "json"
 
@@ -350,7 +353,7 @@ class McapStream:
         with self._io("create"):
             self.path.parent.mkdir(parents=True, exist_ok=True)
             self._file = _open_new(self.path)
-            writer = Writer(self._file, compression=_compression())
+            writer = Writer(self._file, compression=_compression(), chunk_size=2**62)  # chunks: see add()
             writer.start(profile="", library=f"uavgames {__version__}")
             sid = {name: writer.register_schema(name=name, encoding=_SCHEMA_ENCODING, data=json.dumps(schema).encode())
                    for name, schema in _SCHEMAS}
@@ -374,11 +377,16 @@ class McapStream:
             raise ValueError(f"a block of {n} agents for a log of {self.n_agents} agents")
         if k == 0:
             return
-        add = self._writer.add_message
+        add, flush = self._writer.add_message, self._writer.flush
         with self._io("write"):
+            pending, last = 0, None
             for c, ns, data, seq in _messages(samples, self._chans, self.n_samples):
+                if seq != last and pending >= CHUNK_BYTES:  # chunks end between samples, never inside one
+                    flush()
+                    pending = 0
                 add(c, ns, data, ns, seq)
-            self._writer.flush()
+                pending, last = pending + len(data), seq
+            flush()
         self.n_samples += k
         self._last_ns = int(np.rint(float(samples.t[-1]) * 1e9))
 
