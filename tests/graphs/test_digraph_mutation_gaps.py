@@ -89,3 +89,14 @@ def test_m_matrix_of_the_empty_matrix_and_of_booleans():
 def test_m_matrix_tolerance_is_relative_to_the_2_norm(diag, nonsingular, expected):
     tol = 0.0 if diag == (0.0, 1.0) else 1e-10
     assert is_m_matrix(np.diag(diag), nonsingular=nonsingular, tol=tol) is expected
+
+
+def test_non_diagonal_square_pinning_matrix_is_rejected():
+    with pytest.raises(GraphError, match="pinning must be a vector of length N = 2"):
+        Digraph([[0, 0], [1, 0]], [[1.0, 1.0], [0.0, 1.0]])
+    assert Digraph([[0, 0], [1, 0]], [[1.0, 0.0], [0.0, 0.0]]).pinning.tolist() == [1.0, 0.0]
+
+
+def test_negative_pinning_message_names_the_first_negative_gain():
+    with pytest.raises(GraphError, match=r"^pinning gain g_2 = -1 is negative"):
+        Digraph(A3, [0.0, -1.0, 0.5])
