@@ -142,3 +142,32 @@ def test_streamed_not_kept_samples_reach_the_sink_and_memory_stays_bounded(monke
     ref_run = simulate_law(P, PID, TrackingLaw(ref, G, P), x0, dataclasses.replace(kept, keep_samples=False))
     assert ref_run.t.size == 0
     _metrics_close(tracking_metrics(ref_run), tracking_metrics(want))
+
+
+def test_a_decimated_run_that_ends_early_has_no_hover_thrust_in_either_engine(monkeypatch):
+    from uavgames.sim import fast
+    from uavgames.sim.guard import StopFlag
+
+    monkeypatch.setattr(fast, "CHUNK_SECONDS", 1e-6)  # small chunks: the flag is seen before the end
+
+    ref, x0 = _trackers(n=2)
+    cfg = SimConfig(t_final=1.0, sample_dt=0.1, hover_window=0.5)
+
+    class StopAt:  # a stop flag set from the 20th check on
+        def __init__(self):
+            self.calls, self.flag = 0, StopFlag()
+
+        def is_set(self):
+            self.calls += 1
+            if self.calls >= 5:
+                self.flag.set("test")
+            return self.flag.is_set()
+
+        @property
+        def reason(self):
+            return self.flag.reason
+
+    for sim in (simulate_law, simulate_law_fast):
+        res = sim(P, PID, TrackingLaw(ref, G, P), x0, cfg, stop=StopAt())
+        assert res.t_last < 1.0
+        assert "hover_thrust_N" not in tracking_metrics(res, hover_window=0.5)

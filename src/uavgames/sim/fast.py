@@ -363,10 +363,13 @@ def _result(run: _Run, k_last: int, nodes, exit_reason: ExitReason, message: str
     agent_t_end = np.full(na, float(run.n * cfg.control_dt))
     exit_reason, message = _final_exit(exit_reason, message, None, independent, agent_exit, agent_t_end,
                                        float(k_last * cfg.control_dt), np.ones(na, dtype=bool))
+    running = run.running(nodes)
+    if k_last < run.n:  # ended early (interrupted): the planned run's hover window was never reached
+        running = dataclasses.replace(running, window_thrust=0.0 * running.window_thrust,
+                                      window_count=0.0 * running.window_count)
     return SimResult(**vars(rows), exit_reason=exit_reason, message=message, dt=cfg.dt, control_dt=cfg.control_dt,
                      agent_exit=agent_exit.astype(str), agent_t_end=agent_t_end,
-                     sample_every=run.every if run.keep else 0,
-                     running=run.running(nodes), t_last=float(k_last * cfg.control_dt))
+                     sample_every=run.every if run.keep else 0, running=running, t_last=float(k_last * cfg.control_dt))
 
 
 def _interrupted_message(stop, t: float) -> str:

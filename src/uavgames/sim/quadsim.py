@@ -439,6 +439,9 @@ def decimate(result: SimResult, cfg: SimConfig) -> SimResult:
     from uavgames.sim.metrics import running_from_samples
 
     running = running_from_samples(result, hover_window=cfg.hover_window, t_mark=cfg.t_mark)
+    if float(result.t[-1]) < cfg.n_control * cfg.control_dt - 1e-9:  # ended early: the hover window is the
+        running = dataclasses.replace(running, window_thrust=0.0 * running.window_thrust,  # planned run's
+                                      window_count=0.0 * running.window_count)  # last seconds, never reached
     keep = slice(0, 0) if every == 0 else slice(0, None, every)
     arrays = {f: getattr(result, f)[keep] for f in _Buffers.__dataclass_fields__}
     return dataclasses.replace(result, **arrays, sample_every=every, running=running, t_last=float(result.t[-1]))

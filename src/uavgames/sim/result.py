@@ -27,7 +27,8 @@ class RunningMetrics:
 
     ``sum_sq_err``, ``max_err``, ``last_err``: of the position error ``|pos_ref - pos|`` (sum of squares, max,
     the last step's); ``max_tilt``: max of ``max(|phi|, |theta|)`` [rad]; ``window_thrust``, ``window_count``:
-    sum and number of the applied thrusts in the last ``hover_window`` seconds of the planned run;
+    sum and number of the applied thrusts in the last ``hover_window`` seconds of the planned run (zero for a
+    run that ended early: its ``hover_thrust_N`` is then omitted);
     ``err_at_mark``: the error at the first step at or after ``t_mark`` (NaN if none); ``count``: steps.
     """
 
