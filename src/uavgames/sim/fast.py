@@ -40,7 +40,8 @@ from uavgames.sim.network import (FAIL_COMMAND, FAIL_FORCE, FAIL_INFEASIBLE, FAI
                                   MET_LAST, MET_MARK, MET_MAX, MET_SUM_SQ, MET_THRUST, MET_TILT, MET_WINDOW, N_MET,
                                   REFERENCE, max_lookback, net_steps, net_steps_serial)
 from uavgames.sim.quadsim import (SimConfig, _bad_state, _check_offsets, _final_exit, _initial_states, _state_bounds,
-                                  decimate, simulate_law)
+                                  simulate_law)
+from uavgames.sim.sampling import decimate
 from uavgames.sim.result import ExitReason, RunningMetrics, SimResult
 
 __all__ = ["check_supported", "compile_kernel", "simulate_fast", "simulate_law_fast", "simulate_many_fast",

@@ -17,7 +17,6 @@ path.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import time
 from dataclasses import dataclass
@@ -35,6 +34,7 @@ from uavgames.sim.guard import FLUSH_SAMPLES, FLUSH_SECONDS, SampleSink, StopSig
 from uavgames.sim.integrate import INTEGRATORS, whole_multiple
 from uavgames.sim.laws import ForceLaw, OffsetReference, Reference, TrackingLaw, check_law_output
 from uavgames.sim.result import ExitReason, SimResult
+from uavgames.sim.sampling import Decimated, decimate
 
 __all__ = ["SimConfig", "simulate", "simulate_law", "simulate_per_agent", "Reference", "OffsetReference",
            "ForceLaw", "TrackingLaw", "Progress"]
@@ -288,7 +288,7 @@ def _run(
     times = np.arange(n + 1) * Tc
     law.start(times, batch)
     if sink is not None and cfg.sample_every != 1:
-        sink = _Decimated(sink, cfg.sample_every)
+        sink = Decimated(sink, cfg.sample_every)
     if sink is not None:
         sink.start(math.prod(batch), cfg.dt, cfg.control_dt)
     stream = _Streamer(sink, buf)
@@ -424,46 +424,6 @@ def _run(
         exit_reason=exit_reason, message=message, dt=cfg.dt, control_dt=cfg.control_dt,
         agent_exit=np.atleast_1d(agent_exit).astype(str), agent_t_end=np.atleast_1d(agent_t_end),
     ), cfg)
-
-
-def decimate(result: SimResult, cfg: SimConfig) -> SimResult:
-    """``result`` with only every ``cfg.sample_every``-th sample kept (none without ``keep_samples``) and its
-    running metrics computed from all of them; unchanged when every sample is to be kept.  ``result`` stores
-    every control period, or is already decimated by ``cfg.sample_every`` (then only dropping is left)."""
-    every = cfg.sample_every if cfg.keep_samples else 0
-    if every == 1 or (result.sample_every == every):
-        return result
-    if result.sample_every != 1:  # already decimated: keep its running metrics, drop the samples
-        empty = {f: getattr(result, f)[:0] for f in _Buffers.__dataclass_fields__}
-        return dataclasses.replace(result, **empty, sample_every=0)
-    from uavgames.sim.metrics import running_from_samples
-
-    running = running_from_samples(result, hover_window=cfg.hover_window, t_mark=cfg.t_mark)
-    if float(result.t[-1]) < cfg.n_control * cfg.control_dt - 1e-9:  # ended early: the hover window is the
-        running = dataclasses.replace(running, window_thrust=0.0 * running.window_thrust,  # planned run's
-                                      window_count=0.0 * running.window_count)  # last seconds, never reached
-    keep = slice(0, 0) if every == 0 else slice(0, None, every)
-    arrays = {f: getattr(result, f)[keep] for f in _Buffers.__dataclass_fields__}
-    return dataclasses.replace(result, **arrays, sample_every=every, running=running, t_last=float(result.t[-1]))
-
-
-class _Decimated:
-    """A sink that receives every ``every``-th sample of the blocks it is given (none for ``every`` 0)."""
-
-    def __init__(self, sink: SampleSink, every: int) -> None:
-        self.sink, self.every, self.seen = sink, every, 0
-
-    def start(self, *args) -> None:
-        self.sink.start(*args)
-
-    def add(self, samples) -> None:
-        m = samples.t.shape[0]
-        if self.every:
-            first = (-self.seen) % self.every
-            if first < m:
-                keep = slice(first, None, self.every)
-                self.sink.add(type(samples)(*(getattr(samples, f)[keep] for f in samples.__dataclass_fields__)))
-        self.seen += m
 
 
 def _final_exit(exit_reason: ExitReason, message: str, first_failure, independent: bool, agent_exit: np.ndarray,
