@@ -34,23 +34,12 @@ from scipy.optimize import linear_sum_assignment
 from uavgames.control.backstepping import BacksteppingGains
 from uavgames.delay import delay_margin, rightmost_roots, sup_rho
 from uavgames.formation.matrices import formation_matrix, physical_delay_matrices
-from uavgames.graphs import Digraph
+from uavgames.graphs import Digraph, random_spanning_digraph
 from _timing import timed
 
 
 def random_graph(n: int, rng: np.random.Generator) -> Digraph:
-    A = np.zeros((n, n))
-    g = np.zeros(n)
-    for i in range(n):
-        p = int(rng.integers(-1, i)) if i > 0 else -1
-        if p < 0:
-            g[i] = 1.0
-        else:
-            A[i, p] = 1.0
-    for _ in range(n // 3):
-        i, j = rng.choice(n, size=2, replace=False)
-        A[i, j] = 1.0
-    return Digraph(A, g).require_spanning_tree()
+    return random_spanning_digraph(n, rng)
 
 
 def roots_diff(a: np.ndarray, b: np.ndarray) -> float:

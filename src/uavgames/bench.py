@@ -106,23 +106,14 @@ def _formation(n_agents: int, seed: int = 0):
     from uavgames.formation.consensus import Formation
     from uavgames.formation.law import FormationLaw
     from uavgames.formation.links import DelaySpec, LossSpec
-    from uavgames.graphs import Digraph
+    from uavgames.graphs import random_spanning_digraph
     from uavgames.models.quadrotor import QuadrotorParams
 
     n = n_agents - 1
     rng = np.random.default_rng(seed)
-    A, g = np.zeros((n, n)), np.zeros(n)
-    for i in range(n):
-        parent = int(rng.integers(-1, i)) if i > 0 else -1
-        if parent < 0:
-            g[i] = 1.0
-        else:
-            A[i, parent] = 1.0
-    for _ in range(n // 3):
-        i, j = rng.choice(n, size=2, replace=False)
-        A[i, j] = 1.0
+    graph = random_spanning_digraph(n, rng)
     off = np.c_[rng.uniform(-5, 5, (n, 2)), np.zeros(n)]
-    form = Formation(Digraph(A, g), off, BacksteppingGains())
+    form = Formation(graph, off, BacksteppingGains())
     law = FormationLaw(form, SeedPath(shape="circle"), QuadrotorParams(), delay=DelaySpec(tau=0.02),
                        loss=LossSpec(kind="bernoulli", p=0.1), rng=np.random.default_rng(seed))
     x0 = np.zeros((n + 1, 12))

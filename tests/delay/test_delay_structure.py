@@ -22,25 +22,14 @@ from uavgames.delay._structure import _abscissa, _norm2, _parts, _sigma_min
 from uavgames.delay.roots import _Char, _contour_moments
 from uavgames.errors import ParameterError
 from uavgames.formation.matrices import formation_matrix, physical_delay_matrices
-from uavgames.graphs import Digraph
+from uavgames.graphs import Digraph, random_spanning_digraph
 
 GAINS = BacksteppingGains()
 
 
 def _graph(n: int, seed: int, extra: int | None = None) -> Digraph:
     """The benchmark's graph: a random spanning tree from the leader plus n // 3 random edges."""
-    rng = np.random.default_rng(seed)
-    A, g = np.zeros((n, n)), np.zeros(n)
-    for i in range(n):
-        p = int(rng.integers(-1, i)) if i > 0 else -1
-        if p < 0:
-            g[i] = 1.0
-        else:
-            A[i, p] = 1.0
-    for _ in range(n // 3 if extra is None else extra):
-        i, j = rng.choice(n, size=2, replace=False)
-        A[i, j] = 1.0
-    return Digraph(A, g).require_spanning_tree()
+    return random_spanning_digraph(n, np.random.default_rng(seed), extra)
 
 
 def _match(a, b) -> float:

@@ -11,12 +11,14 @@ from uavgames.graphs.digraph import (
     check_spanning_tree,
     is_m_matrix,
     is_z_matrix,
+    random_spanning_digraph,
     require_spanning_tree,
     unreachable_followers,
 )
 
 __all__ = [
     "Digraph",
+    "random_spanning_digraph",
     "check_spanning_tree",
     "require_spanning_tree",
     "unreachable_followers",

@@ -32,6 +32,7 @@ from uavgames.core.arrays import readonly
 from uavgames.errors import GraphError
 
 __all__ = [
+    "random_spanning_digraph",
     "Digraph",
     "check_spanning_tree",
     "require_spanning_tree",
@@ -316,6 +317,23 @@ def require_spanning_tree(graph: Digraph) -> Digraph:
 
 
 # ---------------------------------------------------------------- M-matrices
+def random_spanning_digraph(n: int, rng: np.random.Generator, extra: int | None = None) -> Digraph:
+    """A random leader-follower graph with a spanning tree (Assumption 2): each follower ``i`` picks its parent
+    uniformly among the leader and followers ``0..i-1`` (pinned when it picks the leader), then ``extra``
+    (default ``n // 3``) random follower edges are added, which may close cycles.  Used by the benchmarks."""
+    A, g = np.zeros((n, n)), np.zeros(n)
+    for i in range(n):
+        p = int(rng.integers(-1, i)) if i > 0 else -1
+        if p < 0:
+            g[i] = 1.0
+        else:
+            A[i, p] = 1.0
+    for _ in range(n // 3 if extra is None else extra):
+        i, j = rng.choice(n, size=2, replace=False)
+        A[i, j] = 1.0
+    return require_spanning_tree(Digraph(A, g))
+
+
 def _square(M: ArrayLike) -> FloatArray:
     arr = np.asarray(M, dtype=np.float64)
     if arr.ndim != 2 or arr.shape[0] != arr.shape[1]:

@@ -39,9 +39,9 @@ from uavgames.sim.laws import OffsetReference, TrackingLaw
 from uavgames.sim.network import (FAIL_COMMAND, FAIL_FORCE, FAIL_INFEASIBLE, FAIL_STATE, FOLLOWER, LEADER, MET_COUNT,
                                   MET_LAST, MET_MARK, MET_MAX, MET_SUM_SQ, MET_THRUST, MET_TILT, MET_WINDOW, N_MET,
                                   REFERENCE, max_lookback, net_steps, net_steps_serial)
-from uavgames.sim.quadsim import (SimConfig, _bad_state, _check_offsets, _final_exit, _initial_states, _state_bounds,
-                                  simulate_law)
-from uavgames.sim.sampling import decimate
+from uavgames.sim.quadsim import (SimConfig, _bad_state, _Buffers, _check_offsets, _final_exit, _initial_states,
+                                  _state_bounds, simulate_law)
+from uavgames.sim.sampling import SAMPLE_ARRAYS, decimate
 from uavgames.sim.result import ExitReason, RunningMetrics, SimResult
 
 __all__ = ["check_supported", "compile_kernel", "simulate_fast", "simulate_law_fast", "simulate_many_fast",
@@ -55,7 +55,7 @@ STREAM_ROWS = 1000
 STREAM_BYTES = 256 * 2**20
 #: wall time of one chunk of steps the driver aims at [s] (progress, streaming and the stop flag between)
 CHUNK_SECONDS = 0.25
-_ARRAYS = ("states", "pos_ref", "vel_ref", "force_des", "euler_des", "thrust", "torque", "rotor_speed")
+_ARRAYS = SAMPLE_ARRAYS[1:]  # the time series but t
 _TAILS = {"states": (N_STATE,), "pos_ref": (3,), "vel_ref": (3,), "force_des": (3,), "euler_des": (3,),
           "thrust": (), "torque": (3,), "rotor_speed": (4,)}
 
@@ -299,7 +299,7 @@ class _Run:
         """Stored samples ``r0 <= r < r1`` (of steps ``r * sample_every``), from the buffer."""
         times = np.arange(r0, r1) * (self.every * self.cfg.control_dt)
         b0, b1 = r0 - self.row0, r1 - self.row0
-        return _Rows(times, **{name: self.out[name][b0:b1, nodes] for name in _ARRAYS})
+        return _Buffers(times, **{name: self.out[name][b0:b1, nodes] for name in _ARRAYS})
 
     def running(self, nodes=slice(None)) -> RunningMetrics:
         m = self.mets[nodes]
@@ -309,21 +309,6 @@ class _Run:
                               window_thrust=m[:, MET_THRUST].copy(), window_count=m[:, MET_WINDOW].copy(),
                               err_at_mark=mark.copy(), count=m[:, MET_COUNT].copy(),
                               hover_window=float(self.cfg.hover_window), t_mark=self.cfg.t_mark)
-
-
-@dataclass
-class _Rows:
-    """Samples ``k0 <= k < k1`` as a sink receives them (the SimResult arrays' names)."""
-
-    t: np.ndarray
-    states: np.ndarray
-    pos_ref: np.ndarray
-    vel_ref: np.ndarray
-    force_des: np.ndarray
-    euler_des: np.ndarray
-    thrust: np.ndarray
-    torque: np.ndarray
-    rotor_speed: np.ndarray
 
 
 class _Resumed:
@@ -405,7 +390,7 @@ def simulate_law_fast(params, pid, law, x0: np.ndarray, config: SimConfig | None
         # a failed formation: ended the reference's way, its samples (at sample_dt) streamed from where they stopped
         res = _replay_failed(params, pid, spare, x0, dataclasses.replace(cfg, keep_samples=True))
         if sink is not None:
-            _Resumed(sink, counted.sent).add(_Rows(*(getattr(res, f) for f in _Rows.__dataclass_fields__)))
+            _Resumed(sink, counted.sent).add(_Buffers(*(getattr(res, f) for f in _Buffers.__dataclass_fields__)))
         if progress is not None:
             progress(1.0)
         return res if cfg.keep_samples else decimate(res, cfg)
