@@ -63,6 +63,16 @@ class FormationLaw:
                  "none": np.zeros(self.formation.n)}[self.leader_accel]
         self._acc_mask = knows[:, None]
 
+    @property
+    def leader_accel_mask(self) -> np.ndarray:
+        """(N,): 1 for each follower that uses the leader's acceleration ``V_0'`` in (2.43), else 0."""
+        return self._acc_mask[:, 0]
+
+    @property
+    def in_degree(self) -> np.ndarray:
+        """(N+1,): ``d_i + g_i`` of every node (0 for the leader), the weight of its own state in (2.35)."""
+        return self._deg
+
     def start(self, times: np.ndarray, batch: tuple[int, ...]) -> None:
         n_nodes = self.formation.n + 1
         if batch != (n_nodes,):
