@@ -83,7 +83,7 @@ def bench(
     quiet: bool = typer.Option(False, "--quiet", help="No progress output."),
 ) -> None:
     """Speed and memory of the simulation core on this machine: fast path vs numpy reference (and Crazyflow
-    with the extra uavgames[bench]), one 500 Hz tick of a 100-agent formation, memory per agent.  Figures
+    with the optional extra "bench" installed), one 500 Hz tick of a 100-agent formation, memory per agent.  Figures
     are measured in this run; read the ratios (shared machines are noisy)."""
     from uavgames.bench import run_bench
 
