@@ -22,8 +22,6 @@ def test_hamiltonian_difference_is_relative_to_P():
     assert d.extras["hamiltonian_difference"] == pytest.approx(want, rel=1e-9, abs=1e-300)
 
 
-@pytest.mark.xfail(strict=True, reason="bug (reported, docs/mutation.md): suboptimal certifies with Q + L'R^-1 L, "
-                   "but its P satisfies (4.26) with the plant's Q")
 def test_suboptimal_full_state_certificate_satisfies_4_26():
     """C = I, K = R^-1 (B'P + L): with P from (4.10), -PBK - K'B'P + K'RK = -PBR^-1B'P + L'R^-1L, so
     P Aw + Aw'P + Q + K'RK - gamma^2 N'N = (4.10) = 0 with the plant's Q (not Q + L'R^-1 L): the

@@ -143,9 +143,11 @@ def suboptimal(plant: HinfPlant, L: ArrayLike | None = None) -> HinfDesign:
     K = Fe @ plant.Cplus
     res5 = float(np.linalg.norm(K @ plant.C - Fe) / max(np.linalg.norm(Fe), np.finfo(float).tiny))
     rec = _record(plant, 0, Fe, P, float("inf"), gare_residual=sol.residual)
+    # certified with the plant's Q: with K = R^-1 (B'P + L), the closed-loop form of (4.10) is (4.26) with Q,
+    # not with Q + L'R^-1 L (the latter overstated the certificate's residual and cost)
     return _design(plant, "suboptimal", Fe, P, [rec], 1, True,
                    {"gare_residual": sol.residual, "theorem5_residual": res5,
-                    "L_norm": float(np.linalg.norm(L_))}, Q=QL)
+                    "L_norm": float(np.linalg.norm(L_))})
 
 
 def _iterate(plant: HinfPlant, F0, step_fn, who: str, tol: float, max_iter: int):
