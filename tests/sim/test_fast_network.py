@@ -15,16 +15,23 @@ from uavgames.sim.result import ExitReason
 
 _ARRAYS = ("t", "states", "pos_ref", "vel_ref", "force_des", "euler_des", "thrust", "torque", "rotor_speed")
 
-#: formation variants: (built-in scenario, overrides); every link model of the kernel appears once
+#: formation variants: (built-in scenario, overrides); every link model of the kernel appears once.  Each one
+#: moves: the followers start off their slots and the leader ramps onto its circle from t = 0, so the links'
+#: delays, losses and the leader's acceleration all reach the forces within the 2 s run
+MOVING = ["initial.follower_error=[[0.3, 0.0, 0.1], [0.0, -0.2, 0.0], [0.1, 0.1, 0.0]]", "leader.ramp_start=0.0",
+          "leader.track_start=4.0"]
 CASES = {
-    "delay-constant": ("formation-directed-delay", []),
-    "loss-bernoulli": ("formation-directed-loss", []),
-    "gilbert-elliott-100Hz": ("formation-directed", ["links.loss.kind=gilbert-elliott", "links.loss.p_gb=0.2",
-                                                     "links.loss.p_bg=0.5", "links.packet_period=0.01",
-                                                     "links.delay.tau=0.013", "links.seed=5"]),
-    "sinusoid": ("formation-directed", ["links.delay.kind=sinusoid", "links.delay.tau=0.1",
-                                        "links.delay.amplitude=0.05", "links.delay.period=0.7", "links.seed=2"]),
-    "per-link-pinned-accel": ("formation-undirected", ["links.delay.kind=per-link", "links.leader_accel=pinned"]),
+    "delay-constant": ("formation-directed-delay", MOVING),
+    "loss-bernoulli": ("formation-directed-loss", MOVING),
+    "gilbert-elliott-100Hz": ("formation-directed", MOVING + ["links.loss.kind=gilbert-elliott", "links.loss.p_gb=0.2",
+                                                              "links.loss.p_bg=0.5", "links.loss.loss_good=0.1",
+                                                              "links.loss.loss_bad=0.8", "links.packet_period=0.01",
+                                                              "links.delay.tau=0.013", "links.seed=5"]),
+    "sinusoid": ("formation-directed", MOVING + ["links.delay.kind=sinusoid", "links.delay.tau=0.1",
+                                                 "links.delay.amplitude=0.05", "links.delay.period=0.7",
+                                                 "links.seed=2"]),
+    "per-link-pinned-accel": ("formation-undirected", MOVING + ["links.delay.kind=per-link",
+                                                                "links.leader_accel=pinned"]),
 }
 
 
@@ -55,6 +62,7 @@ def test_formation_fast_equals_reference(case):
     b2 = scn.to_domain()  # a fresh law: the same seeded losses and delay phases
     got = simulate_law_fast(b2.params, b2.pid, b2.law, b2.x0, b2.config)
     assert want.exit_reason is ExitReason.FINISHED and got.exit_reason is ExitReason.FINISHED
+    assert np.ptp(want.force_des[:, 1:], axis=0).max() > 0.1  # the followers' forces move: the case is not at rest
     _close(got, want)
     assert got.message == want.message
     np.testing.assert_array_equal(got.agent_exit, want.agent_exit)
