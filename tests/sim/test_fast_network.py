@@ -82,14 +82,15 @@ def test_losses_and_delays_matter():
 
 def test_many_formations_in_one_kernel_equal_each_run_alone():
     seeds, taus = [0, 1, 2, 3], [0.0, 0.05, 0.1, 0.2]
-    scns = [load_scenario("formation-directed-loss", [f"links.seed={s}", f"links.delay.tau={t}", "sim.t_final=1.0"])
-            for s, t in zip(seeds, taus)]
+    scns = [load_scenario("formation-directed-loss", MOVING + [f"links.seed={s}", f"links.delay.tau={t}",
+                                                               "sim.t_final=1.0"]) for s, t in zip(seeds, taus)]
     builts = [s.to_domain() for s in scns]
     got = simulate_many_fast(builts[0].params, builts[0].pid, [b.law for b in builts], [b.x0 for b in builts],
                              builts[0].config)
     for scn, res in zip(scns, got):
         b = scn.to_domain()
         _close(res, simulate_law(b.params, b.pid, b.law, b.x0, b.config))
+    assert np.max(np.abs(got[0].states - got[3].states)) > 1e-3  # their delays and losses differ, and it shows
 
 
 def test_a_failing_formation_is_redone_by_the_reference():
@@ -179,9 +180,10 @@ def test_formation_run_many_equals_run():
     """The kind's batched run (what uavgames sweep calls) gives each scenario's own run, metrics included."""
     from uavgames.formation.run import run, run_many
 
-    scns = [load_scenario("formation-directed-loss", [f"links.seed={s}", f"links.loss.p={p}", "sim.t_final=1.0"])
-            for s, p in ((0, 0.1), (1, 0.3), (2, 0.0))]
-    scns.append(load_scenario("formation-directed", ["sim.t_final=1.0", "sim.engine=reference"]))
+    scns = [load_scenario("formation-directed-loss", MOVING + [f"links.seed={s}", f"links.loss.p={p}",
+                                                               "links.packet_period=0.01", "sim.t_final=1.0"])
+            for s, p in ((0, 0.1), (1, 0.5), (2, 0.0))]
+    scns.append(load_scenario("formation-directed", MOVING + ["sim.t_final=1.0", "sim.engine=reference"]))
     many = run_many(scns)
     for scn, got in zip(scns, many):
         want = run(scn)
@@ -189,6 +191,7 @@ def test_formation_run_many_equals_run():
         assert got.metrics.keys() == want.metrics.keys()
         for k in want.metrics:
             np.testing.assert_allclose(got.metrics[k], want.metrics[k], rtol=1e-9, atol=1e-12, err_msg=k)
+    assert many[0].metrics["worst_rms_formation_error_m"] != many[1].metrics["worst_rms_formation_error_m"]
 
 
 @pytest.mark.parametrize("bound", [{"velocity_bound": 0.4}, {"attitude_limit": 0.05}], ids=["diverged", "tilt"])

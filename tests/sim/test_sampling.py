@@ -71,12 +71,14 @@ def test_kernel_running_metrics_equal_the_arrays():
 
 
 def test_formation_metrics_without_samples():
-    scn = load_scenario("formation-directed-loss", ["sim.t_final=2.0"])
+    moving = ["initial.follower_error=[[0.3, 0.0, 0.1], [0.0, -0.2, 0.0], [0.1, 0.1, 0.0]]"]
+    scn = load_scenario("formation-directed-loss", moving + ["sim.t_final=2.0"])
     b = scn.to_domain()
     want = simulate_law(b.params, b.pid, b.law, b.x0, b.config)
     b2 = scn.to_domain()
     got = simulate_law_fast(b2.params, b2.pid, b2.law, b2.x0, dataclasses.replace(b2.config, sample_dt="none"))
     _metrics_close(formation_metrics(got), formation_metrics(want))
+    assert formation_metrics(want)["worst_rms_formation_error_m"] > 0.05  # a formation that is not at rest
 
 
 def test_sampling_is_checked():
