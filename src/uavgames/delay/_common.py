@@ -149,3 +149,14 @@ def _blocks(A0: FloatArray, A1: FloatArray, strong: bool = False) -> list[_Block
         else:
             out[key] = _Block(idx, b0, b1)
     return list(out.values())
+
+
+def lowest_in_component(n: int, i: np.ndarray, j: np.ndarray) -> list[int]:
+    """For each of ``n`` nodes linked by the undirected edges ``(i[e], j[e])``, the lowest node index of its
+    connected component (single-linkage clusters, by :func:`scipy.sparse.csgraph.connected_components`)."""
+    graph = csr_matrix((np.ones(len(i)), (np.asarray(i, int), np.asarray(j, int))), shape=(n, n))
+    _, labels = connected_components(graph, directed=False)
+    low: dict[int, int] = {}
+    for k, lab in enumerate(labels.tolist()):
+        low.setdefault(lab, k)
+    return [low[lab] for lab in labels.tolist()]

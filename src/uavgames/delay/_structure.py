@@ -40,7 +40,7 @@ from numpy.typing import NDArray
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import connected_components
 
-from uavgames.delay._common import ComplexArray, FloatArray, _blocks
+from uavgames.delay._common import ComplexArray, FloatArray, _blocks, lowest_in_component
 
 #: Eigenvalues of a block of ``A0`` within ``CLUSTER_RTOL (1 + |lam|)`` of each other are one cluster.
 CLUSTER_RTOL = 1e-3
@@ -102,24 +102,14 @@ def _clusters(ev: list[ComplexArray]) -> list[int]:
     """For each partition block (its eigenvalues ``ev[k]``) the lowest block index it is clustered
     with (single linkage, ``|lam_i - lam_j| <= CLUSTER_RTOL (1 + max |lam|)``)."""
     n = len(ev)
-    parent = list(range(n))
-
-    def find(i: int) -> int:
-        while parent[i] != i:
-            parent[i] = parent[parent[i]]
-            i = parent[i]
-        return i
-
-    flat = np.concatenate(ev) if ev else np.zeros(0, dtype=complex)
-    owner = np.concatenate([[k] * len(e) for k, e in enumerate(ev)]).astype(int) if ev else np.zeros(0, int)
+    if n == 0:
+        return []
+    flat = np.concatenate(ev)
+    owner = np.concatenate([[k] * len(e) for k, e in enumerate(ev)]).astype(int)
     d = np.abs(flat[:, None] - flat[None, :])
     tol = CLUSTER_RTOL * (1.0 + np.maximum(np.abs(flat)[:, None], np.abs(flat)[None, :]))
     ii, jj = np.nonzero(np.triu(d <= tol, 1))
-    for i, j in zip(ii, jj):
-        a, b = find(int(owner[i])), find(int(owner[j]))
-        if a != b:
-            parent[max(a, b)] = min(a, b)
-    return [find(k) for k in range(n)]
+    return lowest_in_component(n, owner[ii], owner[jj])
 
 
 def _schur_split(A0: FloatArray, A1: FloatArray) -> list[_Part]:

@@ -43,6 +43,7 @@ from uavgames.delay._common import (
     FloatArray,
     _pair,
     _sorted_desc,
+    lowest_in_component,
     validate_tau,
 )
 from uavgames.delay._cheb import clencurt, cheb, dphi1, phi1  # noqa: F401 (cheb, clencurt: re-exported)
@@ -326,23 +327,14 @@ def _resolve_clusters(ch: _Char, zs: list[complex]) -> tuple[list[complex], int]
 
 
 def _group_idx(zs: list[complex], tol: float) -> list[list[int]]:
-    """Single-linkage clusters (indices) of points closer than ``tol (1 + |z|)``."""
-    n = len(zs)
-    parent = list(range(n))
-
-    def find(i: int) -> int:
-        while parent[i] != i:
-            parent[i] = parent[parent[i]]
-            i = parent[i]
-        return i
-
-    for i in range(n):
-        for j in range(i + 1, n):
-            if abs(zs[i] - zs[j]) <= tol * (1.0 + abs(zs[i])):
-                parent[find(i)] = find(j)
+    """Single-linkage clusters (indices) of points closer than ``tol (1 + |z|)``, in order of their first
+    member."""
+    z = np.asarray(zs, dtype=complex)
+    near = np.abs(z[:, None] - z[None, :]) <= tol * (1.0 + np.abs(z)[:, None])
+    i, j = np.nonzero(np.triu(near, 1))
     groups: dict[int, list[int]] = {}
-    for i in range(n):
-        groups.setdefault(find(i), []).append(i)
+    for k, low in enumerate(lowest_in_component(len(z), i, j)):
+        groups.setdefault(low, []).append(k)
     return list(groups.values())
 
 
