@@ -34,6 +34,9 @@ def test_hover_is_constant_with_zero_derivatives_and_its_own_buffers():
     assert Hover().position == (0.0, 0.0, 1.0) and Hover().yaw == 0.0
     p0, _, _ = Hover()(2.5)
     assert p0.shape == (3,) and p0.dtype == np.float64
+    pi, vi, ai = Hover(position=(1, 2, 3))(np.arange(3))  # integers in, floats out
+    assert pi.dtype == vi.dtype == ai.dtype == np.float64
+    np.testing.assert_array_equal(pi, [[1.0, 2.0, 3.0]] * 3)
 
 
 # --------------------------------------------------------------------------- Takeoff
@@ -70,6 +73,11 @@ def test_takeoff_derivatives_are_exact():
 
 
 def test_takeoff_defaults_and_validation():
+    short = Takeoff(duration=0.5)  # any positive duration
+    assert short.t_end == 0.5 and short(0.25)[0][2] == pytest.approx(0.5, abs=1e-15)
+    for t in (0.3, np.zeros((2, 5))):
+        for a in short(t):
+            assert a.shape == np.shape(t) + (3,)
     tk = Takeoff()
     assert (tk.z0, tk.z1, tk.duration, tk.t0, tk.xy, tk.yaw) == (0.0, 1.0, 4.0, 0.0, (0.0, 0.0), 0.0)
     for bad in (0.0, -1.0, float("nan")):
@@ -157,6 +165,7 @@ def test_seed_path_batches_any_shape():
     ({"shape": "square"}, "shape must be 'circle' or 'figure8', got 'square'"),
     ({"radius": 0.0}, "radius, omega and loops must be > 0"),
     ({"omega": -0.5}, "radius, omega and loops must be > 0"),
+    ({"omega": 0.0}, "radius, omega and loops must be > 0"),
     ({"loops": 0.0}, "radius, omega and loops must be > 0"),
     ({"radius": float("nan")}, "radius, omega and loops must be > 0"),
     ({"ramp_start": 5.0, "track_start": 5.0}, r"track_start \(5.0\) must be later than ramp_start \(5.0\)"),
@@ -170,3 +179,15 @@ def test_seed_path_rejects_bad_parameters(kwargs, match):
 def test_seed_path_accepts_the_smallest_valid_values():
     p = SeedPath(radius=1e-9, omega=1e-9, loops=1e-9, ramp_start=0.0, track_start=1e-9)
     assert np.isfinite(p.t_end)
+
+
+@pytest.mark.parametrize("traj", [Takeoff(z0=0.1, z1=1.3, duration=2.5, t0=0.7), SeedPath(shape="figure8", omega=0.9),
+                                  SeedPath(ramp_start=1.0, track_start=2.0)])
+def test_times_of_any_dtype_are_taken_in_double_precision(traj):
+    """float32 or integer times (a logged clock) give the double-precision reference."""
+    t32 = np.linspace(0.0, 30.0, 301, dtype=np.float32)
+    for got, ref in zip(traj(t32), traj(t32.astype(np.float64))):
+        assert got.dtype == np.float64
+        np.testing.assert_array_equal(got, ref)
+    for got, ref in zip(traj(np.arange(31)), traj(np.arange(31.0))):
+        np.testing.assert_array_equal(got, ref)
