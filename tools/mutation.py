@@ -24,6 +24,7 @@ import argparse
 import collections
 import json
 import sys
+import time
 from pathlib import Path
 
 
@@ -55,7 +56,16 @@ def summary(mutants_dir: Path = Path("out/mutants")) -> dict[str, collections.Co
 
     out: dict[str, collections.Counter] = collections.defaultdict(collections.Counter)
     for meta in sorted(mutants_dir.glob("src/**/*.py.meta")):
-        data = json.loads(meta.read_text())
+        try:
+            data = json.loads(meta.read_text())
+        except json.JSONDecodeError:  # mutmut is rewriting it (a run in progress): read it once more
+            time.sleep(0.5)
+            try:
+                data = json.loads(meta.read_text())
+            except json.JSONDecodeError:
+                print(f"note: {meta} is being written by a running mutmut; its module is left out",
+                      file=sys.stderr)
+                continue
         module = str(meta.relative_to(mutants_dir / "src"))[: -len(".py.meta")].replace("/", ".")
         for _name, code in data.get("exit_code_by_key", {}).items():
             out[module][status_by_exit_code[code]] += 1
