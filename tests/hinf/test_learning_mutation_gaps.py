@@ -270,3 +270,141 @@ def test_solve_gare_is_the_same_game(f16):
     P, F, _ = _scipy_game(f16)
     sol = solve_gare(f16.A, f16.B, f16.Q, f16.R, f16.D, f16.gamma)
     assert np.linalg.norm(np.asarray(sol.P) - P) <= 1e-9 * np.linalg.norm(P)
+
+
+def _shift(data, front=0, back=0):
+    """The same samples with ``front`` dropped at the start and ``back`` at the end (starts move with them)."""
+    end = np.shape(data.y)[0] - back
+    cut = slice(front, end)
+    return OutputData(dt=data.dt, steps=data.steps, starts=np.asarray(data.starts) - front, y=np.asarray(data.y)[cut],
+                      u=np.asarray(data.u)[cut], d=np.asarray(data.d)[cut])
+
+
+def test_alg4_needs_half_width_guard_samples_at_both_ends(f16, odata):
+    """odata has exactly 3 guard samples before the first group and after the last one."""
+    assert np.asarray(odata.starts)[0] == 3
+    assert np.asarray(odata.starts)[-1] + odata.steps + 3 == np.shape(odata.y)[0] - 1
+    for cut in (dict(front=1), dict(back=1)):
+        with pytest.raises(ShapeError, match=r"^alg4: the data need 3 guard samples"):
+            alg4(_shift(odata, **cut), f16.R, f16.gamma, f16m.K_ALG4, f16m.K0_SEED, 6)
+    # with half_width 2 one sample less on each side is enough
+    res = alg4(_shift(odata, front=1, back=1), f16.R, f16.gamma, f16m.K_ALG4, f16m.K0_SEED, 6, half_width=2)
+    assert res.n_blocks == 2
+
+
+def test_alg4_uses_the_stencil_it_asks_guard_samples_for(f16):
+    """guard = 1 and half_width = 1 (three-point central differences): the first group starts one sample in, so a
+    wider stencil than the one checked would leave its first samples without y'."""
+    pl4 = f16.with_(Q=f16m.K_ALG4 * f16.C.T @ f16.C)
+    data = collect_data(pl4, f16.F0, None, 0.1, 90, np.random.default_rng(1), measure="output", guard=1)
+    _, F, _ = _scipy_game(pl4)
+    # its O(dt^2) error leaves a relative singular value ~1.5e-6 on the input terms: rank_tol 1e-5
+    res = alg4(data, f16.R, f16.gamma, f16m.K_ALG4, f16m.K0_SEED, 6, half_width=1, rank_tol=1e-5)
+    Ob = observability_matrix(f16.A, f16.C)[:8]
+    assert res.n_blocks == 2
+    assert np.linalg.norm(res.F @ Ob - F) <= 1e-3 * np.linalg.norm(F)
+
+
+def test_alg4_with_full_state_output_needs_one_block():
+    """C = I: y = x has rank n already, so nu = 1 (y' would contain B u: C B != 0)."""
+    pl = random_plant(3).with_(C=np.eye(4))
+    data = collect_data(pl, pl.F0, None, 0.1, 2 * min_data_groups(4, 2, 2), np.random.default_rng(3), measure="output")
+    _, F, _ = _scipy_game(pl)
+    for nb in (None, 1):
+        res = alg4(data, pl.R, pl.gamma, 1.0, pl.F0, 4, n_blocks=nb)
+        assert res.n_blocks == 1
+        assert np.linalg.norm(res.F - F) <= 1e-4 * np.linalg.norm(F)
+    with pytest.raises(ShapeError, match="n_blocks must be >= 1"):
+        alg4(data, pl.R, pl.gamma, 1.0, pl.F0, 4, n_blocks=0)
+
+
+def test_alg4_unobservable_data_stop_at_n_blocks():
+    """y = x1 with x1' = -x1 never excited: Y = [y, y'] has rank 1 for every nu; the search stops at nu = n = 2."""
+    from uavgames.hinf.plant import make_plant
+
+    pl = make_plant(-np.eye(2), [[0.0], [1.0]], [[1.0, 0.0]], [[0.0], [1.0]], np.diag([1.0, 0.0]), [[1.0]], 5.0)
+    data = collect_data(pl, np.zeros((1, 2)), None, 0.1, 10, np.random.default_rng(0), measure="output")
+    with pytest.raises(NotPersistentlyExcitingError, match=r"^alg4: Y = \[y; \.\.\.; y\^\(1\)\] spans only 1 < n = 2 "):
+        alg4(data, pl.R, pl.gamma, 1.0, np.zeros((1, 1)), 2)
+
+
+def test_alg3_gain_steps_and_the_rcond_threshold(f16, sdata):
+    """Each record's step is ||F_(k+1) - F_k||_F; rcond is the smallest admissible sigma_min / sigma_max of the
+    column-scaled Phi (= 1 / its condition number), checked at every iteration."""
+    res = alg3(sdata, f16.Q, f16.R, f16.gamma, f16.F0, f16.C)
+    Fs = [np.asarray(f16.F0)] + [h.F for h in res.history]
+    for k, h in enumerate(res.history):
+        assert h.step == pytest.approx(np.linalg.norm(Fs[k + 1] - Fs[k]), rel=1e-9, abs=1e-12 * np.linalg.norm(res.F))
+    conds = [h.extra["ls_condition"] for h in res.history]
+    assert max(conds) > 1.2 * conds[0]
+    with pytest.raises(NotPersistentlyExcitingError, match=r"^alg3: iteration 0: the least-squares matrix Phi"):
+        alg3(sdata, f16.Q, f16.R, f16.gamma, f16.F0, f16.C, rcond=1.001 / conds[0])
+    ok = alg3(sdata, f16.Q, f16.R, f16.gamma, f16.F0, f16.C, rcond=0.999 / max(conds))
+    assert ok.iterations == res.iterations
+
+
+def test_alg3_divergence_at_low_gamma_quotes_the_condition_of_iteration_0(f16, sdata):
+    """gamma = 0.03 < gamma*: a later iterate makes Phi singular; the message compares it with iteration 0 (whose
+    column-scaled condition number does not depend on gamma: gamma scales one block of columns)."""
+    good = alg3(sdata, f16.Q, f16.R, f16.gamma, f16.F0, f16.C)
+    cond0 = good.history[0].extra["ls_condition"]
+    from uavgames.errors import RiccatiError
+
+    with pytest.raises(RiccatiError) as e:
+        alg3(sdata, f16.Q, f16.R, 0.03, f16.F0, f16.C, max_iter=200)
+    msg = str(e.value)
+    assert msg.startswith("alg3: iteration ") and "makes Phi singular" in msg
+    assert f"exciting at iteration 0 (condition number {cond0:.3g})" in msg
+    assert f"||F_0||_F = {np.linalg.norm(f16.F0):.3g}" in msg
+
+
+def test_alg4_result_fields_in_output_coordinates(f16, odata):
+    """F~, G~, P~ on Y = O x: F~ O = F, G~ O = G, O' P~ O = P of the game with Q = k C'C; U is an orthonormal
+    basis of range(O); the records carry F~ (as F and K), G~ and the cost Y0' P~ Y0 of the first sample."""
+    k = f16m.K_ALG4
+    pl4 = f16.with_(Q=k * f16.C.T @ f16.C)
+    P, F, G = _scipy_game(pl4)
+    res = alg4(odata, f16.R, f16.gamma, k, f16m.K0_SEED, 6)
+    Ob = observability_matrix(f16.A, f16.C)[:8]
+    assert res.method == "alg4" and res.converged is True
+    assert res.iterations == len(res.history) >= 3
+    assert res.n_groups == 90 and res.n_unknowns == min_data_groups(6, 2, 2)
+    assert np.linalg.norm(res.G @ Ob - G) <= 1e-4 * np.linalg.norm(G)
+    assert np.linalg.norm(Ob.T @ res.P @ Ob - P) <= 1e-4 * np.linalg.norm(P)
+    U = res.basis
+    assert U.shape == (8, 6)
+    np.testing.assert_allclose(U.T @ U, np.eye(6), atol=1e-12)
+    assert np.linalg.norm(U @ (U.T @ Ob) - Ob) <= 1e-6 * np.linalg.norm(Ob)
+    last = res.history[-1]
+    np.testing.assert_allclose(last.F, res.F, rtol=0, atol=1e-12 * np.abs(res.F).max())
+    np.testing.assert_allclose(last.K, res.F, rtol=0, atol=1e-12 * np.abs(res.F).max())
+    np.testing.assert_allclose(last.N, res.G, rtol=0, atol=1e-12 * np.abs(res.G).max())
+    Y0 = output_derivatives(np.asarray(odata.y), odata.dt, 2, 3)[np.asarray(odata.starts)[0]]
+    assert last.cost == pytest.approx(Y0 @ res.P @ Y0, rel=1e-9)
+    Y1 = output_derivatives(np.asarray(odata.y), odata.dt, 2, 3)[np.asarray(odata.starts)[1]]
+    assert abs(Y1 @ res.P @ Y1 - Y0 @ res.P @ Y0) > 1e-3 * abs(Y0 @ res.P @ Y0)
+    assert res.ls_residual == last.extra["ls_residual"] and res.ls_condition == last.extra["ls_condition"]
+    assert all(h.extra["ls_condition"] != res.ls_condition for h in res.history[:2])
+    Fs = [np.hstack([f16m.K0_SEED, np.zeros((2, 4))])] + [h.F for h in res.history]
+    for j, h in enumerate(res.history):
+        assert h.k == j
+        want = np.linalg.norm((Fs[j + 1] - Fs[j]) @ U)
+        assert h.step == pytest.approx(want, rel=1e-9, abs=1e-12 * np.linalg.norm(res.F))
+
+
+def test_alg4_messages_name_the_algorithm(f16, odata):
+    with pytest.raises(NotPersistentlyExcitingError, match=r"^alg4: iteration 0: the least-squares matrix Phi"):
+        alg4(odata, f16.R, f16.gamma, f16m.K_ALG4, f16m.K0_SEED, 6, rcond=0.9)
+
+
+def test_fd_weights_orders_up_to_2h_only():
+    from uavgames.hinf.learning import fd_weights
+
+    s = np.arange(-3, 4, dtype=float)
+    w6 = fd_weights(6, 3)
+    assert np.dot(w6, s**6) == pytest.approx(720.0, rel=1e-10)
+    for deg in range(6):
+        assert abs(np.dot(w6, s**deg)) <= 1e-9
+    for bad in (-1, 7):
+        with pytest.raises(ShapeError, match=r"a 7-point stencil gives derivatives of order 0\.\.6"):
+            fd_weights(bad, 3)
