@@ -83,3 +83,38 @@ def test_the_messages_name_the_argument():
         commutation_matrix(2, -3)
     with pytest.raises(ShapeError, match=r"^m must be a nonnegative integer, got -1"):
         commutation_matrix(-1, 2)
+
+
+def test_more_messages_name_the_argument():
+    from uavgames.linalg import duplication_matrix, vec, vech
+
+    with pytest.raises(ShapeError, match=r"^X must have at least 2 dimension\(s\)"):
+        vec(np.ones(3))
+    with pytest.raises(NotFiniteError, match=r"^X contains NaN"):
+        vec([[np.nan]])
+    with pytest.raises(ShapeError, match=r"^X must be square in its last two axes"):
+        vech(np.ones((2, 3)))
+    with pytest.raises(ShapeError, match=r"^X must have at least 2 dimension\(s\)"):
+        vech(np.ones(3))
+    with pytest.raises(ShapeError, match=r"^n must be a nonnegative integer, got -1"):
+        duplication_matrix(-1)
+
+
+def test_integer_input_gives_float_output():
+    from uavgames.linalg import vec, vech
+
+    X = np.array([[1, 2], [3, 4]])
+    for out in (vec(X), vech(X), svec(X), quad_basis(np.array([1, 2])), unvec(np.array([1, 2]), (1, 2)),
+                unvech(np.array([1, 2, 3])), unsvec(np.array([1, 2, 3]))):
+        assert out.dtype == np.float64
+    # svec doubles the off-diagonal entry; an integer 1 would stay exact, so check a halving too
+    np.testing.assert_array_equal(unsvec(np.array([1, 1, 1])), [[1.0, 0.5], [0.5, 1.0]])
+
+
+def test_size_zero_is_a_valid_order():
+    from uavgames.linalg import duplication_matrix, elimination_matrix
+
+    assert duplication_matrix(0).shape == (0, 0)
+    assert elimination_matrix(0).shape == (0, 0)
+    assert commutation_matrix(0, 3).shape == (0, 0)
+    assert unvec(np.zeros(0), (0, 3)).shape == (0, 3)
