@@ -156,3 +156,91 @@ def test_describe_rounds_to_4_digits_and_suppresses_small_entries():
 def test_pbh_modes_report_the_eigenvalue_in_the_message_form():
     (m,) = uncontrollable_modes(np.diag([2.0, -1.0]), np.array([[0.0], [1.0]]))
     assert m.describe("left eigenvector w =") == "lambda = 2 (left eigenvector w = [1. 0.])"
+
+
+# ------------------------------------------------------------------------------- PBH tests
+_B2 = np.array([[0.0], [1.0]])  # drives the second state only: the first mode is uncontrollable
+
+
+def _eigs(modes):
+    return [m.eigenvalue for m in modes]
+
+
+def test_stability_bound_of_the_pbh_search_is_relative_to_max_1_largest_eigenvalue():
+    # Re lambda >= -stab_tol max(1, |lambda|_max) is tested: -1.5e-10 < -1e-10 * 1 is stable and skipped
+    assert uncontrollable_modes(np.diag([-1.5e-10, -1.0]), _B2) == []
+    assert is_stabilizable(np.diag([-1.5e-10, -1.0]), _B2)
+    # the bound itself is included: -0.5 >= -0.5 * 1
+    assert _eigs(uncontrollable_modes(np.diag([-0.5, -1.0]), _B2, stab_tol=0.5)) == [-0.5]
+    # |lambda|_max = 4: -0.3 >= -0.1 * 4 is tested
+    assert _eigs(uncontrollable_modes(np.diag([-0.3, -4.0]), _B2, stab_tol=0.1)) == [-0.3]
+
+
+def test_a_skipped_stable_mode_does_not_end_the_search():
+    # eigenvalues in the order -1 (stable, controllable), 2 (unstable, uncontrollable)
+    modes = uncontrollable_modes(np.diag([-1.0, 2.0]), np.array([[1.0], [0.0]]))
+    assert _eigs(modes) == [2.0]
+
+
+def test_each_distinct_eigenvalue_is_reported_once():
+    zero = np.zeros((3, 1))
+    # 1, 1, 2 uncontrollable: the repeated 1 once, and 2 after it
+    assert sorted(m.eigenvalue.real for m in uncontrollable_modes(np.diag([1.0, 1.0, 2.0]), zero)) == [1.0, 2.0]
+    # 1 and -1 are distinct (their sum is 0)
+    modes = uncontrollable_modes(np.diag([1.0, -1.0]), np.zeros((2, 1)), only_unstable=False)
+    assert sorted(m.eigenvalue.real for m in modes) == [-1.0, 1.0]
+    # eigenvalues closer than 1e-9 max(1, |lambda|_max) count as one: 0 and 1e-9 (the bound itself)
+    assert len(uncontrollable_modes(np.diag([0.0, 1e-9]), np.zeros((2, 1)))) == 1
+    # 10 and 10 + 5e-9: 5e-9 <= 1e-9 * 10
+    assert len(uncontrollable_modes(np.diag([10.0, 10.0 + 5e-9]), np.zeros((2, 1)))) == 1
+
+
+def test_pbh_rank_bound_is_rank_tol_max_1_largest_singular_value():
+    # scalar a = 1, b: [a - 1, b] = [0, b] has the one singular value |b|;
+    # uncontrollable iff |b| <= rank_tol max(1, |b|)
+    assert uncontrollable_modes(1.0, 0.15, rank_tol=0.1) == []
+    assert _eigs(uncontrollable_modes(1.0, 0.5, rank_tol=0.5)) == [1.0]
+    # A = diag(1, 10), B = [0.3; 0]: at lambda = 1, [A - I, B] has singular values 9 and 0.3 <= 0.1 * 9
+    modes = uncontrollable_modes(np.diag([1.0, 10.0]), np.array([[0.3], [0.0]]), rank_tol=0.1)
+    assert _eigs(modes) == [1.0, 10.0]
+    assert modes[0].sigma == pytest.approx(0.3 / 9, rel=1e-12)
+    assert modes[1].sigma == 0.0
+
+
+def test_pbh_vectors_are_unit_left_and_right_eigenvectors_with_a_real_positive_largest_entry():
+    # uncontrollable: w^H [A - lambda I, B] = 0; unobservable: [A - lambda I; C] v = 0
+    A = np.array([[1.0, 1.0, 0.0], [0.0, 3.0, 0.0], [0.0, 0.0, -1.0]])
+    B = np.array([[0.0], [0.0], [1.0]])
+    osc = np.array([[0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
+    for AA, BB in ((A, B), (osc, B), (np.diag([2.0, -1.0]), _B2)):
+        modes = uncontrollable_modes(AA, BB)
+        assert modes
+        for m in modes:
+            w = m.vector
+            n = AA.shape[0]
+            assert w.shape == (n,)
+            assert np.linalg.norm(w) == pytest.approx(1.0, rel=1e-12)
+            np.testing.assert_allclose(w.conj() @ np.hstack([AA - m.eigenvalue * np.eye(n), BB]), 0, atol=1e-12)
+            k = int(np.argmax(np.abs(w)))
+            assert w[k].real > 0 and abs(w[k].imag) <= 1e-15
+        modes = unobservable_modes(AA.T, BB.T)
+        for m in modes:
+            v = m.vector
+            n = AA.shape[0]
+            np.testing.assert_allclose(np.vstack([AA.T - m.eigenvalue * np.eye(n), BB.T]) @ v, 0, atol=1e-12)
+            k = int(np.argmax(np.abs(v)))
+            assert v[k].real > 0 and abs(v[k].imag) <= 1e-15
+    # the left eigenvectors of A by hand: lambda = 1: w' A = w' -> w_2 = -w_1 / 2, w = (2, -1, 0) / sqrt 5;
+    # lambda = 3: w_1 = 0, w = (0, 1, 0)
+    modes = {round(m.eigenvalue.real): m.vector for m in uncontrollable_modes(A, B)}
+    np.testing.assert_allclose(modes[1], np.array([2.0, -1.0, 0.0]) / np.sqrt(5), atol=1e-12)
+    np.testing.assert_allclose(modes[3], [0.0, 1.0, 0.0], atol=1e-12)
+
+
+def test_uncontrollable_modes_checks_B_against_A():
+    with pytest.raises(ShapeError, match=r"^B must have shape 2x\? but has shape 3x1"):
+        uncontrollable_modes(np.eye(2), np.ones((3, 1)))
+    with pytest.raises(ShapeError, match=r"^A must be square"):
+        uncontrollable_modes(np.ones((2, 3)), np.ones((2, 1)))
+    with pytest.raises(ShapeError, match=r"^B must be a 2-D matrix"):
+        uncontrollable_modes(np.eye(2), np.ones(2))
