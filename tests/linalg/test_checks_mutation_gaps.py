@@ -117,3 +117,47 @@ def test_pd_bound_is_relative_to_the_largest_eigenvalue():
         require_pd("R", np.diag([1.0, 0.5]), rtol=0.5)
     np.testing.assert_array_equal(require_pd("R", np.diag([1.0, 0.6]), rtol=0.5), np.diag([1.0, 0.6]))
 
+
+
+# ------------------------------------------------------------------------- more boundaries
+def test_non_finite_message_lists_at_most_five_indices():
+    from uavgames.linalg import as_matrix
+
+    X = np.zeros((2, 4))
+    X[0, :] = np.nan
+    X[1, :3] = np.inf
+    with pytest.raises(NotFiniteError) as exc:
+        as_matrix("X", X)
+    assert str(exc.value) == ("X contains NaN or infinity at index (0, 0), (0, 1), (0, 2), (0, 3), (1, 0) (and 2 "
+                              "more); replace these entries with finite numbers.")
+    with pytest.raises(NotFiniteError) as exc:
+        as_matrix("Y", [[0.0, np.inf]])
+    assert str(exc.value) == "Y contains NaN or infinity at index (0, 1); replace these entries with finite numbers."
+    X = np.full((1, 5), np.nan)
+    with pytest.raises(NotFiniteError) as exc:
+        as_matrix("Z", X)
+    assert str(exc.value).startswith("Z contains NaN or infinity at index (0, 0), (0, 1), (0, 2), (0, 3), (0, 4); ")
+
+
+def test_complex_input_with_zero_imaginary_part_is_real():
+    from uavgames.linalg import as_matrix
+
+    Y = as_matrix("X", np.array([[1.0 + 0j, 2.0]]))
+    assert Y.dtype == np.float64
+    np.testing.assert_array_equal(Y, [[1.0, 2.0]])
+
+
+def test_symmetry_test_is_inclusive_and_relative_to_the_norm():
+    from uavgames.linalg.checks import is_symmetric
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert is_symmetric(np.eye(2), rtol=0.0)
+        assert is_symmetric(np.zeros((2, 2)), rtol=0.0)
+        # ||X|| = 14.1, ||X - X'|| = 7.1e-10 <= 1e-10 * 14.1
+        X = 10 * np.eye(2)
+        X[0, 1] = 5e-10
+        assert is_symmetric(X)
+        X = np.eye(2)
+        X[0, 1] = 5e-10  # ||X - X'|| = 7.1e-10 > 1e-10 * 1.41
+        assert not is_symmetric(X)
