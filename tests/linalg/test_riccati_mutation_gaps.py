@@ -308,3 +308,20 @@ def test_hamiltonian_answer_is_verified_with_rtol_1e_9_by_default(monkeypatch):
         solve_gare_hamiltonian(0.0, 1.0, 1.0, 1.0)
     sol = solve_gare_hamiltonian(0.0, 1.0, 1.0, 1.0, rtol=1e-5)
     assert sol.P[0, 0] == pytest.approx(1 + 1e-6, rel=1e-12)
+
+
+@pytest.mark.parametrize("ratio,graph", [(999.5, False), (1000.5, True)])
+def test_hamiltonian_subspace_is_a_graph_unless_cond_U1_exceeds_1_over_1000_eps(monkeypatch, ratio, graph):
+    # replace U1 by diag(1, ratio * eps): singular (no graph [I; P]) iff ratio <= 1000
+    real_schur = sla.schur
+
+    def fake(H, **kw):
+        T, Z, sdim = real_schur(H, **kw)
+        Z = Z.copy()
+        Z[:2, :2] = np.diag([1.0, ratio * np.finfo(float).eps])
+        return T, Z, sdim
+
+    monkeypatch.setattr(sla, "schur", fake)
+    with pytest.raises(RiccatiError) as exc:
+        solve_gare_hamiltonian(-np.eye(2), np.eye(2), np.eye(2), np.eye(2))
+    assert ("is not a graph [I; P] (U1 is singular" in str(exc.value)) is not graph
