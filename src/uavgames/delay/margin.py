@@ -197,6 +197,14 @@ class _Crossings:
                                       options={"xatol": 1e-12})
                 wm = math.exp(float(res.x))
                 cm = self.count(wm)
+                if cm == counts[i]:
+                    # two crossings inside the interval: the minimum of ||mu| - 1| is one of them, found
+                    # only to the minimizer's tolerance (about sqrt(eps) |ln w|), maybe on the near side
+                    h = 4.0 * (1.5e-8 * abs(float(res.x)) + 1e-12)
+                    for wp in (wm * math.exp(-h), wm * math.exp(h)):
+                        if self.count(wp) != counts[i]:
+                            wm, cm = wp, self.count(wp)
+                            break
                 if cm != counts[i]:
                     self.bisect(float(ws[i - 1]), wm, counts[i - 1], cm)
                     self.bisect(wm, float(ws[i + 1]), cm, counts[i + 1])
