@@ -161,3 +161,28 @@ def test_symmetry_test_is_inclusive_and_relative_to_the_norm():
         X = np.eye(2)
         X[0, 1] = 5e-10  # ||X - X'|| = 7.1e-10 > 1e-10 * 1.41
         assert not is_symmetric(X)
+
+
+def test_non_finite_message_with_six_entries_counts_the_sixth():
+    from uavgames.linalg import as_matrix
+
+    with pytest.raises(NotFiniteError) as exc:
+        as_matrix("X", np.full((2, 3), np.nan))
+    assert str(exc.value) == ("X contains NaN or infinity at index (0, 0), (0, 1), (0, 2), (1, 0), (1, 1) (and 1 "
+                              "more); replace these entries with finite numbers.")
+
+
+def test_shape_messages_word_for_word():
+    from uavgames.linalg import as_matrix
+
+    with pytest.raises(ShapeError) as exc:
+        as_matrix("T", np.ones((2, 2, 2)))
+    assert str(exc.value) == "T must be a 2-D matrix, got an array with shape (2, 2, 2)."
+    with pytest.raises(ShapeError) as exc:
+        as_matrix("B", np.ones((2, 1)), (2, 2))
+    assert str(exc.value) == ("B must have shape 2x2 but has shape 2x1 (1 columns instead of 2); pass a matrix with "
+                              "2 columns.")
+    with pytest.raises(ShapeError) as exc:
+        as_matrix("B", np.ones((2, 1)), (3, None))
+    assert str(exc.value) == ("B must have shape 3x? but has shape 2x1 (2 rows instead of 3); pass a matrix with "
+                              "3 rows.")
