@@ -170,3 +170,58 @@ def test_a_policy_failing_at_a_sample_point_ends_the_game_there():
     np.testing.assert_allclose(res.t, [0.0, 1.0], atol=0)
     assert res.v_p[-1, 0, 0] == 0.0 and res.v_p[0, 0, 0] == 1.0
     assert res.xi_p[-1, 0, 0] == pytest.approx(1.0, abs=1e-12)
+
+
+def _rk4_crossing(policy, d, h, r):
+    """Time at which |delta| of classical RK4 on delta' = policy(delta) (evader still) reaches r."""
+    def step(x, s):
+        f = lambda y: policy(y[None])[0]  # noqa: E731
+        k1 = f(x)
+        k2 = f(x + s / 2 * k1)
+        k3 = f(x + s / 2 * k2)
+        k4 = f(x + s * k3)
+        return x + s / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+
+    t = 0.0
+    while np.linalg.norm(step(d, h)) > r:
+        d, t = step(d, h), t + h
+    theta = brentq(lambda th: np.linalg.norm(step(d, th * h)) - r, 0.0, 1.0, xtol=1e-16, rtol=1e-15)
+    return t + theta * h
+
+
+def test_event_location_converges_superlinearly():
+    """Illinois regula falsi (order ~1.44) reaches 4 eps from the bracket [0, 1] in about 8 trial
+    steps here; plain regula falsi keeps one end fixed and needs dozens.  Both sides are tried:
+    v_p = -delta gives a convex |delta|(theta) (the end a sticks), v_p = -delta / |delta|^2 a
+    concave one (|delta|^2 = |delta0|^2 - 2t: the end b sticks).  The count of trial RK4 steps
+    (4 policy calls each) is bounded by 12."""
+    from uavgames.pursuit import kinematic as km
+
+    def linear(d):
+        return -1.0 * d
+
+    def inverse(d):
+        return -d / np.sum(d * d, axis=-1, keepdims=True)
+
+    cases = [(linear, 0.5, [[2.0, 0.0]]), (linear, 1.0, [[3.0, 0.0]]), (linear, 1.0, [[1.2, 1.6], [0.0, 2.9]]),
+             (inverse, 0.5, [[2.0, 0.0]]), (inverse, 0.25, [[1.0, 1.0], [0.0, 1.7]])]
+    for policy, h, d0 in cases:
+        calls, trials = [0], []
+
+        def pp(d, policy=policy):
+            calls[0] += 1
+            return policy(d)
+
+        def counted(f, x0, hh, r, _orig=km._locate_capture):
+            c0 = calls[0]
+            out = _orig(f, x0, hh, r)
+            trials.append((calls[0] - c0) // 4)
+            return out
+
+        with pytest.MonkeyPatch.context() as mp:
+            mp.setattr(km, "_locate_capture", counted)
+            res = simulate_kinematic(np.array(d0), pp, lambda d: 0.0 * d, h, 10.0, capture_radius=0.3)
+        assert res.captured.all() and trials
+        assert max(trials) <= 12, trials
+        for g, start in enumerate(np.array(d0)):  # the crossing of an RK4 written out here, by brentq
+            np.testing.assert_allclose(res.t_capture[g], _rk4_crossing(policy, start, h, 0.3), rtol=1e-12)
