@@ -28,8 +28,8 @@ def _dense_with_eigenvalues(pairs, seed=0):
     return V @ D @ np.linalg.inv(V)
 
 
-# five peaks, rising with frequency: the highest (|mu| / |a| = 25.02 at w = 5) is the last one
-FIVE = [(-0.5, 1.0), (-0.4, 1.6), (-0.3, 2.5), (-0.25, 3.6), (-0.2, 5.0)]
+# five separate peaks, rising with frequency: the highest (|mu| / |a| = 100.01 at w = 5) is the last one
+FIVE = [(-0.1, 1.0), (-0.1, 2.0), (-0.1, 3.0), (-0.1, 4.0), (-0.05, 5.0)]
 
 
 @pytest.mark.parametrize("method", ["general", "auto"])
@@ -171,3 +171,115 @@ def test_default_range_of_a_pair_factor():
     hi = 1.05 * (2.0 + 1.0) + 1e-12
     assert r.omega_searched[1] == pytest.approx(hi, rel=1e-15, abs=0)
     assert r.omega_searched[0] == pytest.approx(1e-6 * hi, rel=1e-15, abs=0)
+
+
+@pytest.mark.parametrize("index", [1, 6])
+def test_a_peak_next_to_either_end_of_the_grid_is_refined(index):
+    """n_grid = 8, ratio 1.5: the grid point nearest the peak w = b of [[-a, b], [-b, -a]] (A1 = J) is
+    the second / the second-to-last one; the sup is still refined to |mu| / a (1e-10)."""
+    a, b = 0.4, 3.0
+    J = np.array([[-a, b], [-b, -a]])
+    if index == 1:
+        lo = b * 1.01 / 1.5
+        hi = lo * 1.5 ** 7
+    else:
+        hi = b * 1.01 * 1.5
+        lo = hi / 1.5 ** 7
+    ws = np.geomspace(lo, hi, 8)
+    assert int(np.argmin(np.abs(ws - b))) == index
+    r = sup_rho(J, 1.0, n_grid=8, omega_min=lo, omega_max=hi, method="general")
+    assert r.omega_searched == (lo, hi)
+    assert r.max_positive_omega == pytest.approx(math.hypot(a, b) / a, rel=1e-10)
+
+
+def _rho_oracle(A0, A1, w):
+    """rho((j w I - A0)^-1 A1) = max 1/|z| over the roots z of det(j w I - A0 - z A1) (2 x 2, det A1 != 0):
+    mu is an eigenvalue iff det(A1 - mu (j w I - A0)) = 0, i.e. z = 1/mu solves det(j w I - A0 - z A1) = 0."""
+    M = 1j * w * np.eye(2) - A0
+    N = A1
+    c2 = np.linalg.det(N)
+    c1 = -(M[0, 0] * N[1, 1] + M[1, 1] * N[0, 0]) + (M[0, 1] * N[1, 0] + M[1, 0] * N[0, 1])
+    c0 = np.linalg.det(M)
+    return float(np.max(1.0 / np.abs(np.roots([c2, c1, c0]))))
+
+
+@pytest.mark.parametrize("method", ["auto", "general"])
+def test_sup_rho_with_a_non_commuting_delayed_matrix(method):
+    """A0, A1 do not commute (swept with the r x r factorisation of A1): the sup and the w -> 0 limit
+    rho(A0^-1 A1) against the z-polynomial on a fine grid refined by bounded Brent."""
+    from scipy.optimize import minimize_scalar
+
+    A0 = np.array([[-0.2, 3.0], [-3.0, -0.2]])
+    A1 = np.array([[0.3, 0.1], [-0.2, 0.25]])
+    assert not np.allclose(A0 @ A1, A1 @ A0)
+    beta = 0.5
+    ws = np.geomspace(1e-3, 20.0, 20001)
+    vals = [_rho_oracle(A0, beta * A1, w) for w in ws]
+    k = int(np.argmax(vals))
+    res = minimize_scalar(lambda w: -_rho_oracle(A0, beta * A1, w), bounds=(ws[k - 1], ws[k + 1]),
+                          method="bounded", options={"xatol": 1e-12})
+    r = sup_rho(A0, beta, A1=A1, method=method)
+    assert r.max_positive_omega == pytest.approx(-res.fun, rel=1e-9)
+    assert r.omega_peak == pytest.approx(res.x, rel=1e-6)
+    lim0 = float(np.max(np.abs(np.linalg.eigvals(np.linalg.solve(A0, beta * A1)))))
+    assert r.limit_at_zero == pytest.approx(lim0, rel=1e-12)
+
+
+def test_zero_delayed_term_in_a_clustered_block_has_radius_zero():
+    """A0 with eigenvalues -1 +- 1e-4 j (one cluster: a general block, swept in a batch) and A1 = 0."""
+    A0 = np.array([[-1.0, 1e-4], [-1e-4, -1.0]])
+    r = sup_rho(A0, 1.0, A1=np.zeros((2, 2)))
+    assert r.sup_rho == 0.0 and r.max_positive_omega == 0.0 and r.delay_independent
+
+
+def test_default_beta_is_one_and_n_grid_eight_is_allowed():
+    r = sup_rho([[-1.0]])
+    assert r.beta == 1.0 and r.sup_rho == 1.0 and r.boundary
+    assert sup_rho([[-1.0]], 0.5, n_grid=8).sup_rho == 0.5
+
+
+def test_sup_rho_names_its_arguments_in_errors():
+    with pytest.raises(ShapeError, match="^J must be square"):
+        sup_rho(np.ones((2, 3)))
+    with pytest.raises(Exception, match="beta"):
+        sup_rho([[-1.0]], 1j)
+
+
+def test_general_range_uses_the_block_norms():
+    """method='general', A1 = beta J: omega_max = 1.05 (||J|| + |beta| ||J||) + 1e-12 with the 2-norm of the
+    (non-normal) block; 'auto' uses the factor's 1.05 (|lam| + |mu|) + 1e-12 instead."""
+    J = np.array([[-1.0, 5.0], [-0.1, -2.0]])
+    beta = 0.5
+    n = np.linalg.norm(J, 2)
+    r = sup_rho(J, beta, method="general")
+    assert r.omega_searched[1] == pytest.approx(1.05 * (n + beta * n) + 1e-12, rel=1e-14)
+    lam = np.linalg.eigvals(J)
+    r = sup_rho(J, beta, method="auto")
+    hi = 1.05 * (np.max(np.abs(lam)) + beta * np.max(np.abs(lam))) + 1e-12
+    assert r.omega_searched[1] == pytest.approx(hi, rel=1e-12)
+    assert r.omega_searched[1] < 1.05 * (n + beta * n)
+
+
+def test_given_range_is_used():
+    r = sup_rho([[-1.0]], 0.5, omega_min=0.1, omega_max=5.0)
+    assert r.omega_searched == (0.1, 5.0)
+
+
+def test_a0_and_sum_tolerances():
+    """A0 = -5e-10 is within the axis tolerance 1e-9: not Hurwitz.  A0 + A1 = -1.5e-9 with ||A0|| + ||A1|| = 2:
+    within the sum's tolerance 2e-9 (scaled by both norms), marginal.  A non-normal sum
+    [[-1, 1e5], [0, -1]] (eigenvalues -1) has sigma_min ~ 1e-5 <= its tolerance 1e-9 (1e5 + 1): singular,
+    so not Hurwitz either (marginal)."""
+    assert not sup_rho([[-5e-10]], 0.5).a0_hurwitz
+    r = sup_rho([[-1.0]], 1.0, A1=[[1.0 - 1.5e-9]])
+    assert r.a0_hurwitz and not r.sum_hurwitz and r.sum_marginal and not r.delay_independent
+    A0 = np.array([[-2.0, 1e5], [0.0, -2.0]])
+    r = sup_rho(A0, 1.0, A1=np.eye(2))
+    assert r.a0_hurwitz and not r.sum_hurwitz and r.sum_marginal and not r.delay_independent
+
+
+def test_verdict_of_a_finite_margin():
+    r = sup_rho([[-1.0]], 2.0)
+    assert r.verdict.endswith(
+        " rad/s; since rho -> 0 as w -> inf, some eigenvalue has modulus 1 at a finite w, so a root reaches the "
+        "imaginary axis at a finite delay (NOT stable independent of delay; see delay_margin)")
