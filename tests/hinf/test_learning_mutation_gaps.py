@@ -9,7 +9,13 @@ import numpy as np
 import pytest
 import scipy.linalg as sla
 
-from uavgames.errors import ConvergenceError, NotPersistentlyExcitingError, NotPositiveDefiniteError, ShapeError
+from uavgames.errors import (
+    ConvergenceError,
+    NotPersistentlyExcitingError,
+    NotPositiveDefiniteError,
+    NotStabilizingError,
+    ShapeError,
+)
 from uavgames.hinf.learning import (
     OutputData,
     StateData,
@@ -408,3 +414,57 @@ def test_fd_weights_orders_up_to_2h_only():
     for bad in (-1, 7):
         with pytest.raises(ShapeError, match=r"a 7-point stencil gives derivatives of order 0\.\.6"):
             fd_weights(bad, 3)
+
+
+def test_alg3_rank_message_and_a_later_singular_iteration(f16, sdata):
+    """rcond just above 1 / cond_0: only the smallest singular value is cut (rank 44 < 45, at iteration 0);
+    rcond between 1 / cond_1 and 1 / cond_0: iteration 0 passes and iteration 1 is the divergence error that
+    quotes cond_0."""
+    from uavgames.errors import RiccatiError
+
+    res = alg3(sdata, f16.Q, f16.R, f16.gamma, f16.F0, f16.C)
+    c0, c1 = res.history[0].extra["ls_condition"], res.history[1].extra["ls_condition"]
+    assert c1 > 1.2 * c0
+    with pytest.raises(NotPersistentlyExcitingError, match=r"\(90 x 45\) has numerical rank 44 < 45"):
+        alg3(sdata, f16.Q, f16.R, f16.gamma, f16.F0, f16.C, rcond=1.001 / c0)
+    with pytest.raises(RiccatiError) as e:
+        alg3(sdata, f16.Q, f16.R, f16.gamma, f16.F0, f16.C, rcond=2.0 / (c0 + c1))
+    assert str(e.value).startswith(f"alg3: iteration 1: the same data were exciting at iteration 0 (condition "
+                                   f"number {c0:.3g})")
+
+
+def test_alg3_initial_gain_with_one_unstable_mode_is_rejected():
+    """random_plant(0) has one eigenvalue in the right half plane: with F0 = 0, P_0 (the Lyapunov solution of an
+    A with one unstable mode and Q > 0) has exactly one negative eigenvalue (inertia)."""
+    pl = random_plant(0)
+    assert np.sum(np.linalg.eigvals(pl.A).real > 0) == 1
+    F0 = np.zeros((pl.m, pl.n))
+    P0 = sla.solve_continuous_lyapunov(pl.A.T, -pl.Q)
+    w = np.linalg.eigvalsh(P0)
+    assert w[0] < 0 < w[1]
+    data = collect_data(pl, pl.F0, None, 0.1, 2 * min_data_groups(pl.n, pl.m, pl.p), np.random.default_rng(0))
+    with pytest.raises(NotStabilizingError, match=r"^alg3: the value P_0 of the initial gain, learned from the data, "
+                                                  r"is not positive semidefinite \(smallest eigenvalue "
+                                                  + f"{w[0]:.3g}".replace("-", r"\-").replace(".", r"\.")):
+        alg3(data, pl.Q, pl.R, pl.gamma, F0, pl.C)
+
+
+def test_alg3_learns_a_singular_P():
+    """A fourth state driven by d_1 that neither Q nor the other states see: P = blkdiag(P3, 0) exactly, and
+    the learned P (smallest eigenvalue ~ 0, not negative beyond the tolerance) is accepted."""
+    from uavgames.hinf.plant import make_plant
+
+    pl = random_plant(1, n=3)
+    A = sla.block_diag(pl.A, [[-1.0]])
+    B = np.vstack([pl.B, np.zeros((1, pl.m))])
+    D = np.vstack([pl.D, np.eye(1, pl.p)])
+    C = np.hstack([pl.C, np.zeros((pl.q, 1))])
+    Q = sla.block_diag(pl.Q, [[0.0]])
+    F0 = np.hstack([pl.F0, np.zeros((pl.m, 1))])
+    big = make_plant(A, B, C, D, Q, pl.R, pl.gamma, F0=F0)
+    P, F, _ = _scipy_game(big)
+    assert abs(P[-1]).max() <= 1e-10 * abs(P).max()
+    data = collect_data(big, F0, None, 0.1, 2 * min_data_groups(4, pl.m, pl.p), np.random.default_rng(1))
+    res = alg3(data, big.Q, big.R, big.gamma, F0, big.C)
+    assert np.linalg.norm(res.F - F) <= 1e-4 * np.linalg.norm(F)
+    assert abs(np.linalg.eigvalsh(res.P)[0]) <= 1e-6 * np.abs(res.P).max()
