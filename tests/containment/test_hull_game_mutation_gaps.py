@@ -72,3 +72,22 @@ def test_q_block_is_blkdiag():
     Qh = np.array([[5.0, -1.0], [-1.0, 6.0]])
     out = q_block(_design(np.eye(2), Qt), Qh)
     np.testing.assert_array_equal(out, np.block([[Qt, np.zeros((2, 2))], [np.zeros((2, 2)), Qh]]))
+
+
+@pytest.mark.parametrize("dtype", [int, np.float32])
+def test_error_forms_take_integer_and_single_precision_outputs(dtype):
+    """(5.4) and (5.5) of integer or float32 outputs (a logged integer grid) equal the float64 ones."""
+    from uavgames.containment.graphs import random_graph
+    from uavgames.containment.hull import containment_target, global_errors, local_errors
+
+    rng = np.random.default_rng(2)
+    g = random_graph(5, 3, rng)
+    y_f = rng.integers(-5, 5, size=(5, 2)).astype(dtype)
+    y_l = rng.integers(-5, 5, size=(3, 2)).astype(dtype)
+    ref = [f(g, y_f.astype(float), y_l.astype(float)) for f in (local_errors, global_errors)]
+    for f, r in zip((local_errors, global_errors), ref):
+        out = f(g, y_f, y_l)
+        assert out.dtype == np.float64
+        np.testing.assert_allclose(out, r, rtol=0, atol=1e-13)
+    np.testing.assert_allclose(ref[0], ref[1], atol=1e-12)  # (5.4) == (5.5)
+    np.testing.assert_array_equal(containment_target(g, y_l), containment_target(g, y_l.astype(float)))
