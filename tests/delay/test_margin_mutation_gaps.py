@@ -258,20 +258,21 @@ def test_scan_below_the_margin_returns_its_input():
 
 
 # ----------------------------------------------------------------------------- closed-form frequency cut
-@pytest.mark.parametrize("d, crosses", [(1.69e-12, True), (0.49e-12, False)])
-def test_closed_form_crossings_below_the_resolution_are_skipped(d, crosses):
-    """x' = -0.5 x - (0.5 + d) x(t - tau): w = sqrt((0.5 + d)^2 - 0.25) ~ sqrt(d).  The pair's crossings
-    below 1e-6 * 1.05 (|lam| + |mu|) (= 1.05e-6 here) are not resolved: w = 1.3e-6 is kept
-    (tau = arccos(-0.5 / (0.5 + d)) / w), w = 0.7e-6 is not (delay independent)."""
-    b = 0.5 + d
-    w = math.sqrt(b * b - 0.25)
-    m = delay_margin([[-0.5]], [[-b]], verify=False)
+@pytest.mark.parametrize("a, w, crosses, rng", [(0.5, 1.3e-6, True, ""), (0.5, 0.7e-6, False, "[1.05e-06, 1.05]"),
+                                                 (1.0, 2.5e-6, True, ""), (1.0, 1.5e-6, False, "[2.1e-06, 2.1]")])
+def test_closed_form_crossings_below_the_resolution_are_skipped(a, w, crosses, rng):
+    """x' = -a x - b x(t - tau), b = sqrt(a^2 + w^2): the crossing is at w (|j w + a| = b).  The pair's
+    crossings below 1e-6 * 1.05 (|lam| + |mu|) (1.05e-6 for a = 0.5, 2.1e-6 for a = 1) are not resolved:
+    above the cut the margin is arccos(-a / b) / w, below it the system is reported delay independent."""
+    b = math.sqrt(a * a + w * w)
+    w = math.sqrt(b * b - a * a)
+    m = delay_margin([[-a]], [[-b]], verify=False)
     if crosses:
-        assert m.tau == pytest.approx(math.acos(-0.5 / b) / w, rel=1e-9)
+        assert m.tau == pytest.approx(math.acos(-a / b) / w, rel=1e-9)
         assert m.omega == pytest.approx(w, rel=1e-9)
     else:
         assert m.delay_independent and math.isinf(m.tau)
-        assert "[1.05e-06, 1.05]" in m.message
+        assert rng in m.message
 
 
 def test_a_crossing_in_the_last_grid_interval_is_found():
