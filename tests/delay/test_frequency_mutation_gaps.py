@@ -283,3 +283,21 @@ def test_verdict_of_a_finite_margin():
     assert r.verdict.endswith(
         " rad/s; since rho -> 0 as w -> inf, some eigenvalue has modulus 1 at a finite w, so a root reaches the "
         "imaginary axis at a finite delay (NOT stable independent of delay; see delay_margin)")
+
+
+def test_to_dict_of_both_results_has_every_field():
+    import json
+
+    r = sup_rho([[-1.0]], 0.5)
+    d = r.to_dict()
+    assert d == {"beta": 0.5, "sup_rho": r.sup_rho, "omega_peak": r.omega_peak, "limit_at_zero": 0.5,
+                 "max_positive_omega": r.max_positive_omega, "omega_searched": list(r.omega_searched),
+                 "a0_hurwitz": True, "sum_hurwitz": True, "delay_independent": True, "boundary": False,
+                 "verdict": r.verdict, "sum_marginal": False}
+    assert d["sup_rho"] == 0.5 and d["omega_peak"] == 0.0 and isinstance(d["omega_searched"], list)
+    json.dumps(d, allow_nan=False)
+    b = beta_max_delay_independent([[-2.0]], A1=[[0.5]])
+    d = b.to_dict()
+    assert d == {"beta_max": 4.0, "rho_star": 0.25, "omega_peak": 0.0, "plus_boundary_certified": False,
+                 "minus_boundary_certified": True, "interval": "[-4, 4)"}
+    json.dumps(d, allow_nan=False)
