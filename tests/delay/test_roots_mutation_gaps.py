@@ -52,3 +52,31 @@ def test_collocation_cap_from_the_matrix_size(monkeypatch):
     monkeypatch.setattr(roots_mod, "MAX_COLLOCATION_SIZE", 8)
     with pytest.raises(ConvergenceError, match="too large"):
         characteristic_roots(A0, A1, 0.5, count=2, method="general")
+
+
+@pytest.mark.parametrize("distributed", [False, True])
+def test_characteristic_matrix_by_hand(distributed):
+    from uavgames.delay import characteristic_matrix
+
+    tau, s = 0.7, complex(-0.3, 1.9)
+    c = (1 - np.exp(-s * tau)) / s if distributed else np.exp(-s * tau)
+    D = characteristic_matrix(A0.tolist(), A1.tolist(), tau, s, distributed)
+    np.testing.assert_allclose(D, s * np.eye(2) - A0 - c * A1, rtol=1e-14, atol=1e-14)
+    if distributed:  # the removable singularity: -A0 - tau A1 at s = 0
+        np.testing.assert_allclose(characteristic_matrix(A0, A1, tau, 0.0, True), -A0 - tau * A1, atol=1e-15)
+    with pytest.raises(Exception, match="tau"):
+        characteristic_matrix(A0, A1, -1.0, s, distributed)
+
+
+def test_roots_result_to_dict():
+    import json
+
+    r = characteristic_roots(A0, A1, 0.5, count=3, method="general")
+    d = r.to_dict()
+    assert set(d) == {"roots", "nodes", "max_residual", "converged", "tau", "distributed"}
+    assert d["roots"] == [[float(z.real), float(z.imag)] for z in r.roots] and len(d["roots"]) == 3
+    assert d["nodes"] == list(r.nodes) and d["max_residual"] == float(np.max(r.residuals))
+    assert 0 < d["max_residual"] < 1e-10
+    assert d["converged"] is True and d["tau"] == 0.5 and d["distributed"] is False
+    json.dumps(d, allow_nan=False)
+    assert characteristic_roots(A0, A1, 0.0, count=2).to_dict()["nodes"] == [0]
