@@ -252,6 +252,13 @@ def test_scan_finds_the_distributed_margin(how):
     assert tau == pytest.approx(tau0, rel=1e-9) and w == pytest.approx(w0, rel=1e-6)
 
 
+def test_scan_whose_first_point_is_already_unstable_bisects_from_zero():
+    """x' = -2 x(t - tau): margin pi / 4 at w = 2; scanning [0, 47.1] (first point 1.18 > pi / 4) must
+    bisect on [0, 1.18]."""
+    tau, w, how = _scan_margin(np.array([[0.0]]), np.array([[-2.0]]), False, 47.1, math.nan, "frequency-sweep")
+    assert how == "scan" and tau == pytest.approx(math.pi / 4, rel=1e-10) and w == pytest.approx(2.0, rel=1e-8)
+
+
 def test_scan_below_the_margin_returns_its_input():
     assert _scan_margin(np.array([[0.0]]), np.array([[-1.0]]), False, 1.5, 7.0, "frequency-sweep") == \
         (1.5, 7.0, "frequency-sweep")
