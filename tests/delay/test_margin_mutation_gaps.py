@@ -341,3 +341,13 @@ def test_a_narrow_double_crossing_of_a_distributed_pair_gives_the_first_crossing
     assert m.tau == pytest.approx(exp[0][0], rel=1e-10) and m.omega == pytest.approx(exp[0][1], rel=1e-10)
     got = sorted(cr for cr in m.crossings if cr[1] > 0.5)
     assert len(got) == 2 and got[1] == pytest.approx(exp[1], rel=1e-3)
+
+
+@pytest.mark.parametrize("index", [1, len(WS) - 2])
+def test_a_tangency_next_to_either_end_of_the_grid_is_recorded(index):
+    """|mu(w)| = 1 / (1 + 0.5 ln(w / w0)^2) touches the unit circle at the second / second-to-last grid point."""
+    w0 = float(WS[index])
+    sw = _FakeSweep(lambda w: [np.exp(0.4j) / (1 + 0.5 * math.log(w / w0) ** 2)], 1)
+    found, marginal = _unit_crossings(sw, WS, True)
+    assert marginal == [] and len(found) == 1
+    assert found[0][0] == pytest.approx(w0, rel=1e-4) and found[0][1] == pytest.approx(np.exp(0.4j), abs=1e-8)
