@@ -351,3 +351,18 @@ def test_a_tangency_next_to_either_end_of_the_grid_is_recorded(index):
     found, marginal = _unit_crossings(sw, WS, True)
     assert marginal == [] and len(found) == 1
     assert found[0][0] == pytest.approx(w0, rel=1e-4) and found[0][1] == pytest.approx(np.exp(0.4j), abs=1e-8)
+
+
+def test_closed_form_path_and_a_given_frequency_range():
+    """x' = -x - 2 x(t - tau) (one pair, closed form): crossing at w = sqrt(3).  A range that excludes it
+    (omega_max below, omega_min above) finds no crossing; one that includes it finds the margin."""
+    w = math.sqrt(3.0)
+    m = delay_margin([[-1.0]], [[-2.0]])
+    assert m.paths == ("closed-form",)
+    assert m.tau == pytest.approx(2 * math.pi / 3 / w, rel=1e-12)
+    for lo, hi in [(None, 0.9 * w), (1.1 * w, None), (1.1 * w, 10.0)]:
+        r = delay_margin([[-1.0]], [[-2.0]], omega_min=lo, omega_max=hi, verify=False)
+        assert r.delay_independent and math.isinf(r.tau) and r.paths == ("closed-form",)
+    for lo, hi in [(0.9 * w, None), (None, 1.1 * w), (0.5 * w, 2.0 * w)]:
+        r = delay_margin([[-1.0]], [[-2.0]], omega_min=lo, omega_max=hi, verify=False)
+        assert r.tau == pytest.approx(2 * math.pi / 3 / w, rel=1e-12)
