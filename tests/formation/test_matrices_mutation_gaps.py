@@ -96,3 +96,13 @@ def test_seed_delay_matrices_default_beta_is_one_and_named_when_bad():
     np.testing.assert_array_equal(seed_delay_matrices(LG, GAINS, 0.5)[1], 0.5 * A0)
     with pytest.raises((ParameterError, ShapeError, TypeError, ValueError), match="beta"):
         seed_delay_matrices(LG, GAINS, [1.0, 2.0])
+
+
+def test_the_entry_and_row_named_are_the_first_beyond_the_tolerance_not_a_rounding_one():
+    """scale = 10: an earlier entry of 5e-12 (inside the tolerance 1e-11) is not the one named."""
+    LG = np.array([[10.0, 5e-12, 0.0], [-10.0, 10.0, 0.5], [0.0, -10.0, 10.0]])
+    with pytest.raises(GraphError, match=r"entry \(2,3\) = 0.5 is positive"):
+        formation_matrix(LG, GAINS)
+    LG = np.array([[10.0, 0.0, 0.0], [-10.0, 10.0 - 5e-12, 0.0], [0.0, -10.0, 9.0]])  # row 2: -5e-12, row 3: -1
+    with pytest.raises(GraphError, match="row 3 sums to -1 < 0"):
+        formation_matrix(LG, GAINS)
