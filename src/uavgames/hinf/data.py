@@ -79,6 +79,16 @@ class _Groups:
     def n_groups(self) -> int:
         return int(self.starts.size)
 
+    def __post_init__(self) -> None:
+        # Algorithms 3-4 integrate each interval by Simpson's rule, which is wrong (silently) for an odd
+        # number of samples per interval: a hand-built data set is checked here as collect_data checks its own.
+        steps = self.steps
+        if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or steps < 2 or steps % 2:
+            raise ShapeError(f"steps must be an even integer >= 2 (Simpson's rule over each interval), got "
+                             f"{steps!r}; resample the data or pick intervals of an even number of samples")
+        if not (np.isfinite(self.dt) and self.dt > 0):
+            raise ShapeError(f"dt must be a positive finite sampling period [s], got {self.dt!r}")
+
 
 @dataclass(frozen=True, eq=False)
 class StateData(_Groups):
