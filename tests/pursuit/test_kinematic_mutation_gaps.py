@@ -225,3 +225,23 @@ def test_event_location_converges_superlinearly():
         assert max(trials) <= 12, trials
         for g, start in enumerate(np.array(d0)):  # the crossing of an RK4 written out here, by brentq
             np.testing.assert_allclose(res.t_capture[g], _rk4_crossing(policy, start, h, 0.3), rtol=1e-12)
+
+
+def test_a_policy_failing_at_a_sample_point_ends_only_that_game():
+    calls = []
+
+    def pp(d):
+        calls.append(len(d))
+        v = np.ones_like(d)
+        if len(calls) == 6:  # the sample call at t = 1: NaN for game 0 only
+            v[0] = np.nan
+        return v
+
+    res = simulate_kinematic((np.zeros((2, 1)), np.array([[3.0], [30.0]])), pp, lambda d: 0.0 * d, 1.0, 3.0,
+                             capture_radius=0.1)
+    assert res.exit_reason == (GameExit.DIVERGED, GameExit.TIME_LIMIT)
+    np.testing.assert_array_equal(res.t_end, [1.0, 3.0])
+    assert calls[6:] and all(n == 1 for n in calls[6:])  # game 0 is no longer stepped
+    np.testing.assert_allclose(res.xi_p[:, 1, 0], [0.0, 1.0, 2.0, 3.0], atol=1e-12)
+    np.testing.assert_allclose(res.xi_p[:, 0, 0], [0.0, 1.0, 1.0, 1.0], atol=1e-12)
+    np.testing.assert_array_equal(res.v_p[:, 0, 0], [1.0, 0.0, 0.0, 0.0])
