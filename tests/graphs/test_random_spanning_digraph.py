@@ -38,13 +38,17 @@ def test_extra_edges_are_follower_edges_on_top_of_the_tree_and_default_to_n_over
 
 
 def test_parents_are_uniform_over_the_leader_and_earlier_followers():
-    """Follower 3 (0-based) picks the leader or one of followers 0, 1, 2, each with probability 1/4."""
+    """Follower i (0-based) picks the leader or one of followers 0..i-1, each with probability
+    1/(i + 1): checked for followers 1, 2 and 3 over 4000 draws (4.5 standard deviations)."""
     rng = np.random.default_rng(11)
-    counts = np.zeros(4)
+    counts = {i: np.zeros(i + 1) for i in (1, 2, 3)}
     trials = 4000
     for _ in range(trials):
         g = random_spanning_digraph(4, rng, extra=0)
-        row = np.asarray(g.adjacency)[3]
-        counts[0 if g.pinning[3] else 1 + int(np.argmax(row))] += 1
-    sigma = np.sqrt(trials * 0.25 * 0.75)
-    assert np.all(np.abs(counts - trials / 4) < 4.5 * sigma), counts
+        A = np.asarray(g.adjacency)
+        for i, c in counts.items():
+            c[0 if g.pinning[i] else 1 + int(np.argmax(A[i]))] += 1
+    for i, c in counts.items():
+        p = 1.0 / (i + 1)
+        sigma = np.sqrt(trials * p * (1 - p))
+        assert np.all(np.abs(c - trials * p) < 4.5 * sigma), (i, c)
