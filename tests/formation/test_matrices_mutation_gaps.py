@@ -106,3 +106,10 @@ def test_the_entry_and_row_named_are_the_first_beyond_the_tolerance_not_a_roundi
     LG = np.array([[10.0, 0.0, 0.0], [-10.0, 10.0 - 5e-12, 0.0], [0.0, -10.0, 9.0]])  # row 2: -5e-12, row 3: -1
     with pytest.raises(GraphError, match="row 3 sums to -1 < 0"):
         formation_matrix(LG, GAINS)
+
+
+def test_theorem2_of_a_leaderless_cycle():
+    """Two followers following each other, neither pinned: L + G = [[1, -1], [-1, 1]] has row sums 0,
+    so no pin and no spanning tree from the leader (and it is singular)."""
+    r = theorem2(np.array([[1.0, -1.0], [-1.0, 1.0]]), GAINS)
+    assert r.spanning_tree is False and r.lg_nonsingular_m_matrix is False and r.hurwitz is False

@@ -52,3 +52,9 @@ def test_parents_are_uniform_over_the_leader_and_earlier_followers():
         p = 1.0 / (i + 1)
         sigma = np.sqrt(trials * p * (1 - p))
         assert np.all(np.abs(c - trials * p) < 4.5 * sigma), (i, c)
+
+
+def test_extra_edges_never_loop_on_a_node():
+    for seed in range(20):
+        g = random_spanning_digraph(5, np.random.default_rng(seed), extra=20)
+        assert not np.any(np.diag(np.asarray(g.adjacency)))
