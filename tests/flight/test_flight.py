@@ -93,7 +93,7 @@ def test_ground_station_gets_telemetry_and_lands_one_vehicle(tmp_path):
         seen: dict[int, set] = {}
         master = None
         deadline = time.monotonic() + 60
-        while time.monotonic() < deadline and not (len(seen) == 4 and all(
+        while time.monotonic() < deadline and not (master is not None and len(seen) == 4 and all(
                 {"HEARTBEAT", "ATTITUDE", "LOCAL_POSITION_NED"} <= s for s in seen.values())):
             gcs.wait(0.2)
             for msg, addr in gcs.receive():
