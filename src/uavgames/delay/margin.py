@@ -202,8 +202,9 @@ class _Crossings:
                     # only to the minimizer's tolerance (about sqrt(eps) |ln w|), maybe on the near side
                     h = 4.0 * (1.5e-8 * abs(float(res.x)) + 1e-12)
                     for wp in (wm * math.exp(-h), wm * math.exp(h)):
-                        if self.count(wp) != counts[i]:
-                            wm, cm = wp, self.count(wp)
+                        cp = self.count(wp)
+                        if cp != counts[i]:
+                            wm, cm = wp, cp
                             break
                 if cm != counts[i]:
                     self.bisect(float(ws[i - 1]), wm, counts[i - 1], cm)
