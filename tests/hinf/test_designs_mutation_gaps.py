@@ -180,15 +180,38 @@ def test_F0_of_the_wrong_shape_is_named():
                 fn(pl, bad)
 
 
-def test_diverging_lyapunov_equation_names_gamma_star():
-    """random_plant(2) at gamma*/2: alg2's iterate 23 has a singular Lyapunov equation."""
+def test_diverging_lyapunov_equation_names_gamma_star(monkeypatch):
+    """Below gamma* alg2 fails with a RiccatiError that names gamma*.  random_plant(2) at gamma*/2 fails by
+    losing closed-loop stability or by a singular Lyapunov equation, which one first depends on rounding
+    (iterate 19 or 23 with different numpy/scipy builds), so the Lyapunov branch is forced: the third
+    Lyapunov solve raises."""
+    import uavgames.hinf.designs as designs
+    from uavgames.errors import LyapunovError
+
     pl = random_plant(2)
     hi = _gstar(2)
     low = pl.with_(gamma=0.5 * hi)
     with pytest.raises(RiccatiError) as e:
         alg2(low)
-    assert str(e.value).startswith("alg2: the iterates diverge (the Lyapunov equation of iterate ")
+    assert str(e.value).startswith("alg2: iterate") or str(e.value).startswith("alg2: the iterates diverge")
     assert f"gamma* = {hi:.6g}" in str(e.value)
+
+    real, calls = designs.solve_lyapunov, []
+
+    def third_fails(A, Q):
+        calls.append(A)
+        if len(calls) == 3:
+            raise LyapunovError("singular")
+        return real(A, Q)
+
+    monkeypatch.setattr(designs, "solve_lyapunov", third_fails)
+    with pytest.raises(RiccatiError) as e:
+        alg2(low)
+    assert str(e.value).startswith("alg2: the iterates diverge (the Lyapunov equation of iterate 3 failed).")
+    assert f"gamma* = {hi:.6g}" in str(e.value)
+    calls.clear()  # above gamma* there is no gamma hint: the solver's own error is passed on
+    with pytest.raises(ConvergenceError, match=r"^alg2: the Lyapunov equation of iterate 3 failed: singular$"):
+        alg2(pl)
 
 
 def test_a_loose_tolerance_stops_before_the_gare_and_is_rejected():

@@ -18,7 +18,7 @@ from uavgames.linalg import (
     require_psd,
     spectral_abscissa,
 )
-from uavgames.linalg.checks import require_symmetric
+from uavgames.linalg.checks import is_psd, require_symmetric
 
 
 # ------------------------------------------------------------------------------- conversions
@@ -186,3 +186,39 @@ def test_shape_messages_word_for_word():
         as_matrix("B", np.ones((2, 1)), (3, None))
     assert str(exc.value) == ("B must have shape 3x? but has shape 2x1 (2 rows instead of 3); pass a matrix with "
                               "3 rows.")
+
+
+# ----------------------------------------------------------------------------------- is_psd
+# The one PSD rule (require_psd, the Riccati solvers' P check, the hinf designs' and learners' P checks):
+# min eig((X + X')/2) >= -rtol * max(||X_s||_2, 1).  Hand-made spectra on both sides of the bound.
+@pytest.mark.parametrize("rtol", [1e-10, 1e-9, 1e-8])
+def test_is_psd_bound_below_one(rtol):
+    # |w|_max = 0.5 < 1: the bound is -rtol itself
+    assert is_psd(np.diag([0.5, -0.9 * rtol]), rtol)
+    assert not is_psd(np.diag([0.5, -1.1 * rtol]), rtol)
+
+
+@pytest.mark.parametrize("rtol", [1e-10, 1e-9, 1e-8])
+def test_is_psd_bound_scales_with_the_largest_eigenvalue(rtol):
+    # |w|_max = 40: the bound is -40 rtol; the largest |eigenvalue| decides, not the last diagonal entry
+    Q = np.linalg.qr(np.array([[1.0, 2.0, 0.0], [0.5, -1.0, 3.0], [2.0, 0.0, 1.0]]))[0]
+    for lam_min, want in ((-39 * rtol, True), (-41 * rtol, False), (-1.5 * rtol, True)):
+        X = Q @ np.diag([40.0, lam_min, 3.0]) @ Q.T
+        assert is_psd(X, rtol) is want, lam_min
+    # a large negative eigenvalue is its own scale: -40 is not PSD at any rtol < 1
+    assert not is_psd(np.diag([-40.0, 1.0]), rtol)
+
+
+def test_is_psd_uses_the_symmetric_part():
+    # X = [[1, 4], [0, 1]]: eigenvalues of X are (1, 1), of (X + X')/2 they are (3, -1)
+    X = np.array([[1.0, 4.0], [0.0, 1.0]])
+    assert not is_psd(X)
+    assert is_psd(np.array([[1.0, 4.0], [-4.0, 1.0]]))  # a skew part adds nothing
+
+
+def test_is_psd_of_edge_cases():
+    assert is_psd(np.zeros((0, 0)))
+    assert is_psd(np.zeros((3, 3)), 0.0)
+    assert not is_psd(np.array([[-1e-300]]), 0.0)
+    assert not is_psd(np.array([[1.0, np.nan], [np.nan, 1.0]]))
+    assert is_psd([[2.0]]) is True  # array-like in, a Python bool out

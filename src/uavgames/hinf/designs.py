@@ -29,6 +29,7 @@ from uavgames.hinf.result import HinfDesign, IterationRecord
 from uavgames.linalg import (
     as_matrix,
     gare_residual,
+    is_psd,
     policy_iteration,
     solve_gare,
     solve_gare_hamiltonian,
@@ -194,8 +195,8 @@ def _iterate(plant: HinfPlant, F0, step_fn, who: str, tol: float, max_iter: int)
     history = [_record(plant, s.k, s.gains[0], s.P, s.gain_step, P_step=s.P_step) for s in run.steps]
     F, P = run.gains
     res = gare_residual(plant.A, plant.B, plant.Q, plant.R, P, plant.D, plant.gamma)
-    wmin = float(np.linalg.eigvalsh(P)[0])
-    if not res <= 1e-9 or wmin < -1e-9 * max(1.0, float(np.linalg.norm(P, 2))):
+    if not res <= 1e-9 or not is_psd(P, 1e-9):
+        wmin = float(np.linalg.eigvalsh(P)[0])
         raise RiccatiError(
             f"{who}: converged to a P that is not the stabilizing PSD GARE solution (GARE residual {res:.3g}, "
             f"smallest eigenvalue {wmin:.3g})." + _gamma_message(plant)

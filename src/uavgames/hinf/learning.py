@@ -45,6 +45,7 @@ from uavgames.linalg import (
     PolicyIteration,
     as_matrix,
     as_positive_scalar,
+    is_psd,
     policy_iteration,
     quad_basis,
     require_pd,
@@ -183,8 +184,8 @@ def _policy_iteration(reg: _Regressors, Qz, R, gamma, F0, *, who: str, tol: floa
                 "terms (use fewer derivative blocks, n_blocks)."
             )
         P = unsvec(theta[:nP])
-        w = np.linalg.eigvalsh(P)
-        if w[0] < -1e-8 * max(1.0, float(np.max(np.abs(w)))):
+        if not is_psd(P, 1e-8):
+            w = np.linalg.eigvalsh(P)
             if k == 0:
                 raise NotStabilizingError(
                     f"{who}: the value P_0 of the initial gain, learned from the data, is not positive "

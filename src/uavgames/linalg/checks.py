@@ -25,6 +25,7 @@ __all__ = [
     "symmetrize",
     "is_hurwitz",
     "require_symmetric",
+    "is_psd",
     "require_psd",
     "require_pd",
     "spectral_abscissa",
@@ -204,21 +205,33 @@ def require_symmetric(name: str, X: FloatArray, rtol: float = SYM_RTOL) -> Float
     return symmetrize(X)
 
 
+def is_psd(X: ArrayLike, rtol: float = SYM_RTOL) -> bool:
+    """Whether the symmetric part of ``X`` is positive semidefinite to ``rtol``.
+
+    The rule of every PSD check of the package: ``min eig >= -rtol * max(||X_s||_2, 1)`` with
+    ``X_s = (X + X')/2``.  The empty matrix is PSD; a matrix with a NaN is not.
+    """
+    Xs = symmetrize(np.asarray(X, dtype=float))
+    if Xs.size == 0:
+        return True
+    if not np.isfinite(Xs).all():
+        return False
+    w = np.linalg.eigvalsh(Xs)
+    return bool(w[0] >= -rtol * max(float(np.max(np.abs(w))), 1.0))
+
+
 def require_psd(name: str, X: FloatArray, rtol: float = SYM_RTOL) -> FloatArray:
     """Require ``X`` symmetric positive semidefinite; return it symmetrised.
 
-    The smallest eigenvalue must satisfy ``min eig >= -rtol * max(||X||_2, 1)``.
+    The smallest eigenvalue must satisfy ``min eig >= -rtol * max(||X||_2, 1)`` (:func:`is_psd`).
 
     Raises
     ------
     NotPositiveDefiniteError
     """
     Xs = require_symmetric(name, X, rtol)
-    if Xs.size == 0:
-        return Xs
-    w = np.linalg.eigvalsh(Xs)
-    scale = max(float(np.max(np.abs(w))), 1.0)
-    if w[0] < -rtol * scale:
+    if not is_psd(Xs, rtol):
+        w = np.linalg.eigvalsh(Xs)
         raise NotPositiveDefiniteError(
             f"{name} must be positive semidefinite but its smallest eigenvalue is {w[0]:.6g}; "
             f"pass a PSD matrix such as C'C."

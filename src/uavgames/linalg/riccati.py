@@ -46,6 +46,7 @@ from uavgames.linalg.checks import (
     as_matrix,
     as_positive_scalar,
     as_square,
+    is_psd,
     require_pd,
     require_psd,
     symmetrize,
@@ -288,9 +289,8 @@ def verify_solution(prob: RiccatiProblem, P_raw: FloatArray, method: str, rtol: 
             f"{who}: the solution of the {eq} has relative residual {res:.3g} > rtol = {rtol:.3g}, "
             "so the solver's answer is wrong." + _gamma_hint(prob)
         )
-    w = np.linalg.eigvalsh(P)
-    pscale = max(1.0, float(np.max(np.abs(w))))
-    if w[0] < -_PSD_RTOL * pscale:
+    if not is_psd(P, _PSD_RTOL):
+        w = np.linalg.eigvalsh(P)
         raise RiccatiError(
             f"{who}: the solution of the {eq} is not positive semidefinite "
             f"(smallest eigenvalue {w[0]:.6g}, largest {w[-1]:.6g})." + _gamma_hint(prob)
