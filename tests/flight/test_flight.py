@@ -328,8 +328,8 @@ def test_fuzz_every_master_port_during_a_flight(tmp_path):
     ground station; 3,000 per port per second) while it flies: all rejected and counted, the flight lands
     normally.  (At 6,000 per port per second a loaded 2-core suite run once starved the master long enough
     for a vehicle's poses, queued behind the flood, to age past the 0.5 s motion-capture failsafe: a
-    correct failsafe, but a property of that machine's load, not of the stack.)  (The 100,000-datagram fuzz of one port is ``test_connect_to_running_vehicles_...`` and, for
-    a vehicle, ``test_fuzz.py``.)"""
+    correct failsafe, but a property of that machine's load, not of the stack.)  (The 100,000-datagram
+    fuzz of one port is ``test_connect_to_running_vehicles_...`` and, for a vehicle, ``test_fuzz.py``.)"""
     gcs = MavSocket(system_id=250)
     proc = subprocess.Popen(_args(tmp_path, "--gcs", f"udpout:127.0.0.1:{gcs.address[1]}", "--set",
                                   "sim.t_final=30"), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
