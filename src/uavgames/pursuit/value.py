@@ -297,15 +297,23 @@ class ExactValue:
 def _newton_root(c: NDArray, lam_p: float, lam_e: float, rp: NDArray, re: NDArray) -> NDArray:
     """Vectorised safeguarded Newton for ``G(p) = c > 0``, ``p > 0`` (``G`` increasing there).
 
-    Starts from ``max(sqrt(c / c2), (c - beta) / (lam_p - lam_e))`` (the small- and large-``p``
-    asymptotes), keeps a bracket ``G(lo) < c <= G(hi)`` and bisects whenever a Newton step leaves
-    it; stops at the rounding level of ``G`` (a few ulps in ``p``).
+    Starts from whichever of ``sqrt(c / c2)`` and ``(c - beta) / (lam_p - lam_e)`` (the roots of
+    the small- and the large-``p`` asymptotes ``c2 p^2`` and ``(lam_p - lam_e) p + beta`` of ``G``)
+    has the smaller residual, keeps a bracket ``G(lo) < c <= G(hi)`` and bisects whenever a Newton
+    step leaves it; stops at the rounding level of ``G`` (a few ulps in ``p``).  From that start it
+    takes at most 7 steps (measured over ``c`` in ``[1e-12, 1e8]``; the start ``max`` of the two,
+    used before, halved a far start for up to 25 steps when ``c`` is small and ``beta < 0``).
     """
     ap, ae = 0.5 / rp, 0.5 / re
     wp, we = 2.0 * rp * lam_p, 2.0 * re * lam_e
     c2 = (lam_p / rp - lam_e / re) / 4.0
     beta = -np.log(2.0) * (wp - we)
-    p = np.maximum(np.sqrt(c / c2), (c - beta) / (lam_p - lam_e))
+    small, large = np.sqrt(c / c2), np.maximum((c - beta) / (lam_p - lam_e), 0.0)
+
+    def residual(x):
+        return np.abs(wp * log_cosh(ap * x) - we * log_cosh(ae * x) - c)
+
+    p = np.where(residual(small) <= residual(large), small, large)
     lo, hi = np.zeros_like(c), p.copy()
     for _ in range(2100):  # bracket: G(hi) >= c
         short = wp * log_cosh(ap * hi) - we * log_cosh(ae * hi) < c
