@@ -112,6 +112,7 @@ def test_equal_weights_use_the_closed_form_and_mix_with_newton_axes():
 
 def test_integer_input_is_taken_as_numbers():
     ev = ExactValue.of(2.0, 1.0, [1.0, 2.0], [1.0, 1.0], [0.6, 2.0])
-    np.testing.assert_array_equal(ev.axis_values_of_p([[1, 2], [-3, 0]]), ev.axis_values_of_p([[1.0, 2.0], [-3.0, 0.0]]))
+    np.testing.assert_array_equal(ev.axis_values_of_p([[1, 2], [-3, 0]]),
+                                  ev.axis_values_of_p([[1.0, 2.0], [-3.0, 0.0]]))
     np.testing.assert_array_equal(ev.delta_of_p([[1, 2]]), ev.delta_of_p([[1.0, 2.0]]))
     np.testing.assert_array_equal(ev.value([[1, -2]]), ev.value([[1.0, -2.0]]))
