@@ -277,7 +277,9 @@ def _newton_candidates(ch: _Char, cand: ComplexArray, count: int) -> tuple[list[
 def _resolve_clusters(ch: _Char, zs: list[complex]) -> tuple[list[complex], int]:
     """Clusters of accepted roots (``Im >= 0``): a multiple root, or two candidates that found the
     same root, become one root repeated by the multiplicity counted by contour integrals; close but
-    distinct simple roots stay.  Returns (roots, number of candidates dropped)."""
+    distinct simple roots stay.  A cluster at the real axis (its mirror image within the grouping
+    distance) is counted on a circle centred on the axis, with the members' conjugates.  Returns
+    (roots, number of candidates dropped)."""
     dropped = 0
     groups = _group_idx(zs, 1e-4)
     centers = [complex(np.mean([zs[k] for k in g])) for g in groups]
@@ -288,9 +290,16 @@ def _resolve_clusters(ch: _Char, zs: list[complex]) -> tuple[list[complex], int]
             upper.append(members[0])
             continue
         c = centers[gi]
-        spread = max(abs(z - c) for z in members)
+        on_axis = 2 * abs(c.imag) <= 1e-4 * (1.0 + abs(c))
+        full = members
+        if on_axis:
+            c = complex(c.real, 0.0)
+            full = members + [z.conjugate() for z in members if z.imag != 0]
+        n = len(full)
+        spread = max(abs(z - c) for z in full)
         others = [abs(c - centers[j]) for j in range(len(groups)) if j != gi]
-        others += [abs(c - w.conjugate()) for w in centers if abs(c - w.conjugate()) > 0]
+        others += [abs(c - centers[j].conjugate()) for j in range(len(groups))
+                   if abs(c - centers[j].conjugate()) > 0 and not (on_axis and j == gi)]
         # the largest safe circle first: at distance r from a defective root of multiplicity k,
         # cond(Delta) ~ r^-k, so a wider circle gives a more accurate centroid
         rmax = 0.4 * min(others) if others else math.inf
@@ -299,7 +308,7 @@ def _resolve_clusters(ch: _Char, zs: list[complex]) -> tuple[list[complex], int]
         m, centroid = math.nan, complex(math.nan)
         for r in radii:
             mr, cr, err = _contour_moments(ch, c, r)
-            if mr == len(g) and err <= 1e-10 * (1.0 + abs(c)):
+            if mr == n and err <= 1e-10 * (1.0 + abs(c)):
                 m, centroid = mr, cr
                 break
         if not math.isfinite(m):
@@ -309,17 +318,23 @@ def _resolve_clusters(ch: _Char, zs: list[complex]) -> tuple[list[complex], int]
             upper.extend(members)
             continue
         mi = int(m)
-        if mi == len(g):
-            # close but distinct simple roots? (each alone in a small circle of its own)
-            sep = min(abs(a - b) for ia, a in enumerate(members) for b in members[ia + 1:])
-            if sep > 1e-7 * (1.0 + abs(c)) and all(
-                _contour_moments(ch, z, 0.3 * sep)[0] == 1.0 for z in members
-            ):
-                upper.extend(members)
+        # close but distinct simple roots? (each alone in a small circle of its own; a root that
+        # several candidates found counts once)
+        tol = 1e-7 * (1.0 + abs(c))
+        distinct: list[complex] = []
+        for z in full:
+            if all(abs(z - u) > tol for u in distinct):
+                distinct.append(z)
+        if mi == len(distinct) > 1:
+            sep = min(abs(a - b) for ia, a in enumerate(distinct) for b in distinct[ia + 1:])
+            kept = [z for z in distinct if z in members]
+            if all(_contour_moments(ch, z, 0.3 * sep)[0] == 1.0 for z in kept):
+                dropped += len(members) - len(kept)
+                upper.extend(kept)
                 continue
-        if mi < len(g):
-            dropped += len(g) - mi
-        root = centroid
+        if mi < n:
+            dropped += n - mi
+        root = complex(centroid.real, 0.0) if on_axis else centroid
         if abs(root.imag) <= 1e-12 * (1.0 + abs(root)):
             root = complex(root.real, 0.0)
         upper.extend([root] * mi)
