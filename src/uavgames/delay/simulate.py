@@ -20,7 +20,7 @@ import numpy as np
 
 from uavgames.delay._common import validate_tau
 from uavgames.errors import DelayError, NotFiniteError, ParameterError, ShapeError
-from uavgames.linalg.checks import as_matrix
+from uavgames.linalg.checks import as_matrix, as_square
 
 __all__ = ["simulate_dde", "DDEResult", "MAX_STEPS"]
 
@@ -57,9 +57,10 @@ def simulate_dde(A0, A1, tau: float, x0, t_final: float, dt: float = 0.01, distr
     t_final, dt : float -- horizon and (maximum) step; the step is reduced to
         ``tau / 2`` when larger, and adjusted to divide ``t_final``.
     distributed : bool
-    bound : float -- stop (``diverged=True``) once ``|x|`` exceeds it.
+    bound : float -- stop (``diverged=True``) once ``|x|`` exceeds it or a state is not finite
+        (``inf``: only the latter); also without delay.
     """
-    A0 = as_matrix("A0", A0)
+    A0 = as_square("A0", A0)
     n = A0.shape[0]
     A1 = as_matrix("A1", A1, shape=(n, n))
     x0 = np.asarray(x0, dtype=float)
@@ -71,6 +72,8 @@ def simulate_dde(A0, A1, tau: float, x0, t_final: float, dt: float = 0.01, distr
     for name, v in (("t_final", t_final), ("dt", dt)):
         if not (np.isfinite(v) and v > 0):
             raise ParameterError(f"{name} must be a positive finite time, got {v!r}")
+    if not bound > 0:  # NaN too: a NaN bound would never stop a run
+        raise ParameterError(f"bound must be a positive number (inf for no bound), got {bound!r}")
     if tau > 0:
         dt = min(dt, tau / 2)
     if t_final / dt > MAX_STEPS:
@@ -79,20 +82,26 @@ def simulate_dde(A0, A1, tau: float, x0, t_final: float, dt: float = 0.01, distr
     steps = max(1, int(np.ceil(t_final / dt - 1e-9)))
     h = t_final / steps
     if tau == 0:
-        A = A0 if distributed else A0 + A1
-        return DDEResult(np.linspace(0, t_final, steps + 1), _rk4_undelayed(A, x0, h, steps), False)
+        return _rk4_undelayed(A0 if distributed else A0 + A1, x0, h, steps, bound)
     return _rk4_delayed(A0, A1, tau, x0, h, steps, distributed, bound)
 
 
-def _rk4_undelayed(A: np.ndarray, x0: np.ndarray, h: float, steps: int) -> np.ndarray:
-    """RK4 for ``x' = A x`` (``tau = 0``): the states, shape (steps + 1, n)."""
-    f = lambda s, x: A @ x  # noqa: E731
+def _stops(x: np.ndarray, bound: float) -> bool:
+    """The divergence stop: a non-finite state, or one beyond the bound."""
+    return bool(not np.all(np.isfinite(x)) or np.max(np.abs(x)) > bound)
+
+
+def _rk4_undelayed(A: np.ndarray, x0: np.ndarray, h: float, steps: int, bound: float) -> DDEResult:
+    """RK4 for ``x' = A x`` (``tau = 0``), with the same divergence stop as the delayed case."""
     xs = [x0]
-    for _ in range(steps):
-        x = xs[-1]
-        k1 = f(0, x); k2 = f(0, x + h / 2 * k1); k3 = f(0, x + h / 2 * k2); k4 = f(0, x + h * k3)  # noqa: E702
-        xs.append(x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4))
-    return np.array(xs)
+    with np.errstate(over="ignore", invalid="ignore"):  # overflow is the stop below, not a warning
+        for _ in range(steps):
+            x = xs[-1]
+            k1 = A @ x; k2 = A @ (x + h / 2 * k1); k3 = A @ (x + h / 2 * k2); k4 = A @ (x + h * k3)  # noqa: E702
+            xs.append(x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4))
+            if _stops(xs[-1], bound):
+                break
+    return DDEResult(np.arange(len(xs)) * h, np.array(xs), _stops(xs[-1], bound))
 
 
 def _rk4_delayed(A0: np.ndarray, A1: np.ndarray, tau: float, x0: np.ndarray, h: float, steps: int,
@@ -119,29 +128,28 @@ def _rk4_delayed(A0: np.ndarray, A1: np.ndarray, tau: float, x0: np.ndarray, h: 
     z = z0.copy()
     diverged = False
     k_end = steps
-    for k in range(steps):
-        t = k * h
+    with np.errstate(over="ignore", invalid="ignore"):  # overflow is the stop below, not a warning
+        for k in range(steps):
+            t = k * h
 
-        def rhs(s, x, zz):
-            xd = delayed(s - tau, k) if s - tau <= k * h else None
-            if xd is None:  # cannot happen with h <= tau/2; kept as a guard
-                raise RuntimeError("delay shorter than the step")
+            def rhs(s, x, zz):
+                xd = delayed(s - tau, k)  # s - tau <= t_k - h: h <= tau / 2 (up to the 1e-9 of the step count)
+                if distributed:
+                    return A0 @ x + A1 @ zz, x - xd
+                return A0 @ x + A1 @ xd, None
+
+            x = X[k]
+            k1, l1 = rhs(t, x, z)
+            k2, l2 = rhs(t + h / 2, x + h / 2 * k1, z + h / 2 * l1 if distributed else None)
+            k3, l3 = rhs(t + h / 2, x + h / 2 * k2, z + h / 2 * l2 if distributed else None)
+            k4, l4 = rhs(t + h, x + h * k3, z + h * l3 if distributed else None)
+            X[k + 1] = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
             if distributed:
-                return A0 @ x + A1 @ zz, x - xd
-            return A0 @ x + A1 @ xd, None
-
-        x = X[k]
-        k1, l1 = rhs(t, x, z)
-        k2, l2 = rhs(t + h / 2, x + h / 2 * k1, z + h / 2 * l1 if distributed else None)
-        k3, l3 = rhs(t + h / 2, x + h / 2 * k2, z + h / 2 * l2 if distributed else None)
-        k4, l4 = rhs(t + h, x + h * k3, z + h * l3 if distributed else None)
-        X[k + 1] = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-        if distributed:
-            z = z + h / 6 * (l1 + 2 * l2 + 2 * l3 + l4)
-            F[k + 1] = A0 @ X[k + 1] + A1 @ z
-        else:
-            F[k + 1] = A0 @ X[k + 1] + A1 @ delayed((k + 1) * h - tau, k + 1)
-        if not np.all(np.isfinite(X[k + 1])) or np.max(np.abs(X[k + 1])) > bound:
-            diverged, k_end = True, k + 1
-            break
+                z = z + h / 6 * (l1 + 2 * l2 + 2 * l3 + l4)
+                F[k + 1] = A0 @ X[k + 1] + A1 @ z
+            else:
+                F[k + 1] = A0 @ X[k + 1] + A1 @ delayed((k + 1) * h - tau, k + 1)
+            if _stops(X[k + 1], bound):
+                diverged, k_end = True, k + 1
+                break
     return DDEResult(np.arange(k_end + 1) * h, X[: k_end + 1].copy(), diverged)
