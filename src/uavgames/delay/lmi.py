@@ -19,7 +19,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from uavgames.delay._common import FloatArray, _as_real_scalar, _pair, validate_tau
-from uavgames.errors import DelayError
+from uavgames.errors import DelayError, ParameterError
 from uavgames.linalg.checks import as_square
 
 __all__ = ["lmi_seed", "lmi_corrected", "lmi_corrected_tau_max", "LmiResult"]
@@ -163,12 +163,18 @@ def lmi_corrected_tau_max(
     """Largest ``tau`` in ``[0, tau_hi]`` at which :func:`lmi_corrected` is feasible (bisection).
 
     Returns 0.0 if it is infeasible already for a tiny delay (``1e-6 tau_hi``)
-    and ``tau_hi`` if feasible there.  A lower bound on the distributed-delay margin.
+    and ``tau_hi`` if feasible there; else the feasible end of the last bracket, once it is narrower
+    than ``rtol`` times its upper end or after ``max_iter`` halvings.  A lower bound on the
+    distributed-delay margin.
     """
     A0m, A1m = _pair(A0, A1)
     tau_hi = validate_tau(tau_hi, "tau_hi")
     if tau_hi == 0.0:
         raise DelayError("tau_hi must be > 0; pass the upper end of the delay range to search.")
+    if not 0.0 < rtol < 1.0:  # NaN too
+        raise ParameterError(f"rtol must be in (0, 1), got {rtol!r}; it is the relative width of the last bracket.")
+    if isinstance(max_iter, bool) or not isinstance(max_iter, (int, np.integer)) or max_iter < 1:
+        raise ParameterError(f"max_iter must be an integer >= 1, got {max_iter!r}.")
     if lmi_corrected(A0m, A1m, tau_hi).feasible:
         return tau_hi
     lo, hi = 1e-6 * tau_hi, tau_hi

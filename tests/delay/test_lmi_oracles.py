@@ -1,0 +1,162 @@
+"""delay.lmi against closed forms and an eigenvalue check written here (issue 13).
+
+Scalar oracle.  For x' = a x + b int_{-tau}^0 x(t+s) ds the corrected LMI is
+F = [[2 p a + tau s, p b], [p b, -s / tau]] < 0, p, s > 0.  It is homogeneous in (p, s); with p = 1
+it holds iff 2a + tau s < 0 and (-2a - tau s) s / tau > b^2, whose best s = -a / tau gives
+a^2 / tau^2 > b^2: feasible exactly for tau < |a| / |b| when a < 0, never when a >= 0.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from uavgames.delay import lmi
+from uavgames.delay.lmi import lmi_corrected, lmi_corrected_tau_max, lmi_seed
+from uavgames.errors import DelayError, ParameterError, ShapeError
+
+A_, B_ = -1.0, -0.5  # tau* = |a| / |b| = 2
+TAU_STAR = 2.0
+
+
+def _margin(P, S, F):
+    """min over the LMI's constraints of the distance to violation (eigenvalues, numpy)."""
+    return min(np.linalg.eigvalsh(P).min(), np.linalg.eigvalsh(S).min(), -np.linalg.eigvalsh((F + F.T) / 2).max())
+
+
+def _F(A0, A1, tau, P, S):
+    if tau == 0:
+        return P @ A0 + A0.T @ P
+    return np.block([[P @ A0 + A0.T @ P + tau * S, P @ A1], [A1.T @ P, -S / tau]])
+
+
+@pytest.mark.parametrize("tau", [0.5, 1.5, 1.9])
+def test_scalar_lmi_is_feasible_below_the_closed_form_bound(tau):
+    r = lmi_corrected([[A_]], [[B_]], tau)
+    assert r.feasible and r.verified and r.status == "optimal"
+    assert r.tau == tau and r.beta is None and r.form == "corrected (Jensen)"
+    F = _F(np.array([[A_]]), np.array([[B_]]), tau, r.P, r.S)
+    # the strict inequalities are posed as >= I / <= -I: the solution keeps (close to) that distance
+    assert _margin(r.P, r.S, F) > 0.999
+    assert r.min_margin == pytest.approx(_margin(r.P, r.S, F), rel=1e-9)
+
+
+@pytest.mark.parametrize("tau", [2.1, 3.0])
+def test_scalar_lmi_is_infeasible_above_the_closed_form_bound(tau):
+    r = lmi_corrected([[A_]], [[B_]], tau)
+    assert not r.feasible
+    assert r.status in ("infeasible", "infeasible_inaccurate")
+
+
+def test_the_sign_of_the_delayed_gain_does_not_matter():
+    # only b^2 enters: b = +0.5 has the same bound 2 (a mutant with p b on one side only would not)
+    assert lmi_corrected([[A_]], [[0.5]], 1.9).feasible
+    assert not lmi_corrected([[A_]], [[0.5]], 2.1).feasible
+
+
+def test_a_2x2_system_is_verified_by_its_own_eigenvalues():
+    # a block-diagonal pair of scalar systems: feasible iff both are, bound min(1/0.5, 2/0.5) = 2
+    A0, A1 = np.diag([-1.0, -2.0]), np.array([[-0.5, 0.0], [0.0, 0.5]])
+    r = lmi_corrected(A0, A1, 1.5)
+    assert r.feasible and r.P.shape == (2, 2) and r.S.shape == (2, 2)
+    F = _F(A0, A1, 1.5, r.P, r.S)
+    assert r.min_margin == pytest.approx(_margin(r.P, r.S, F), rel=1e-9) and r.min_margin > 0.999
+    assert not lmi_corrected(A0, A1, 2.2).feasible
+
+
+@pytest.mark.parametrize("A0, feasible", [
+    (np.array([[0.0, 1.0], [-2.0, -3.0]]), True),    # eigenvalues -1, -2
+    (np.array([[0.0, 1.0], [2.0, -1.0]]), False),    # eigenvalues 1, -2
+])
+def test_at_zero_delay_it_is_the_lyapunov_lmi(A0, feasible):
+    r = lmi_corrected(A0, 5.0 * np.eye(2), 0.0)  # A1 does not enter at tau = 0
+    assert r.feasible is feasible and r.tau == 0.0
+    if feasible:
+        assert r.min_margin == pytest.approx(_margin(r.P, r.S, _F(A0, None, 0.0, r.P, r.S)), rel=1e-9)
+        assert r.min_margin > 0.999
+
+
+def test_a_solver_answer_that_fails_the_eigenvalue_check_is_not_feasible(monkeypatch):
+    # "optimal" with an S that is not positive definite: the re-check must refuse it
+    monkeypatch.setattr(lmi, "_solve_lmi", lambda build, n: ("optimal", np.eye(n), -np.eye(n)))
+    r = lmi_corrected([[A_]], [[B_]], 1.0)
+    bad = _margin(np.eye(1), -np.eye(1), _F(np.array([[A_]]), np.array([[B_]]), 1.0, np.eye(1), -np.eye(1)))
+    assert not r.feasible and not r.verified and r.min_margin == pytest.approx(bad, rel=1e-12) and bad < -1
+    # p = 1, s = 1/2 at tau = 1: F = [[-1.5, -0.5], [-0.5, -0.5]], eigenvalues -1 +- 1/sqrt(2) < 0
+    P, S = np.eye(1), np.full((1, 1), 0.5)
+    monkeypatch.setattr(lmi, "_solve_lmi", lambda build, n: ("optimal", P, S))
+    r = lmi_corrected([[A_]], [[B_]], 1.0)
+    assert r.feasible and r.verified
+    assert r.min_margin == pytest.approx(_margin(P, S, _F(np.array([[A_]]), np.array([[B_]]), 1.0, P, S)), rel=1e-12)
+    # a verified answer with a status other than optimal is not feasible either
+    monkeypatch.setattr(lmi, "_solve_lmi", lambda build, n: ("infeasible", P, S))
+    assert not lmi_corrected([[A_]], [[B_]], 1.0).feasible
+    monkeypatch.setattr(lmi, "_solve_lmi", lambda build, n: ("optimal_inaccurate", P, S))
+    assert lmi_corrected([[A_]], [[B_]], 1.0).feasible
+    monkeypatch.setattr(lmi, "_solve_lmi", lambda build, n: ("infeasible", None, None))
+    r = lmi_corrected([[A_]], [[B_]], 1.0)
+    assert not r.feasible and not r.verified and r.min_margin is None
+
+
+def test_the_seed_lmi_re_check_uses_every_block(monkeypatch):
+    # beta S on the diagonal: with S = I, beta = 1 the (1,1) block is +I, so the margin is <= -1
+    monkeypatch.setattr(lmi, "_solve_lmi", lambda build, n: ("optimal", np.eye(n), np.eye(n)))
+    r = lmi_seed(-np.eye(2), 1.0)
+    J = -np.eye(2)
+    F2 = np.block([[np.eye(2), -np.eye(2)], [-np.eye(2), -np.eye(2)]])
+    want = min(1.0, 1.0, -np.linalg.eigvalsh(2 * J).max(), -np.linalg.eigvalsh(F2).max())
+    assert not r.feasible and not r.verified and r.min_margin == pytest.approx(want, rel=1e-12)
+    assert r.beta == 1.0 and r.tau is None and r.form == "seed (2.57)"
+
+
+def test_tau_max_bisects_to_the_closed_form_bound():
+    t = lmi_corrected_tau_max([[A_]], [[B_]], 3.0, rtol=1e-2)
+    assert TAU_STAR * (1 - 1.5e-2) <= t <= TAU_STAR
+
+
+_LO1 = 0.5 * (3e-6 + 3.0)  # the first midpoint of [1e-6 tau_hi, tau_hi] = [3e-6, 3]
+
+
+@pytest.mark.parametrize("max_iter, want", [
+    (1, _LO1),                                  # mid 1.5 feasible -> lo
+    (2, _LO1),                                  # mid 2.25 infeasible -> hi
+    (3, 0.5 * (_LO1 + 0.5 * (_LO1 + 3.0))),     # mid 1.875 feasible -> lo
+])
+def test_tau_max_takes_max_iter_bisection_steps(max_iter, want):
+    assert lmi_corrected_tau_max([[A_]], [[B_]], 3.0, rtol=1e-6, max_iter=max_iter) == pytest.approx(want, rel=1e-12)
+
+
+def test_tau_max_stops_once_the_bracket_is_narrow():
+    # rtol = 0.4: brackets [3e-6, 3] -> [1.5, 3] (width 1.5 > 1.2) -> [1.5, 2.25] (0.75 <= 0.9): stop at 1.5
+    assert lmi_corrected_tau_max([[A_]], [[B_]], 3.0, rtol=0.4) == pytest.approx(0.5 * (3e-6 + 3.0), rel=1e-12)
+
+
+def test_tau_max_ends_of_the_range():
+    assert lmi_corrected_tau_max([[A_]], [[B_]], 1.0) == 1.0       # feasible at tau_hi
+    assert lmi_corrected_tau_max([[0.5]], [[B_]], 1.0) == 0.0      # a > 0: infeasible at every delay
+
+
+@pytest.mark.parametrize("kw, err", [
+    ({"tau_hi": 0.0}, DelayError), ({"tau_hi": -1.0}, DelayError), ({"rtol": 0.0}, ParameterError),
+    ({"rtol": 1.0}, ParameterError), ({"rtol": float("nan")}, ParameterError), ({"max_iter": 0}, ParameterError),
+    ({"max_iter": 2.5}, ParameterError), ({"max_iter": True}, ParameterError),
+])
+def test_tau_max_rejects_bad_settings_before_solving(kw, err, monkeypatch):
+    monkeypatch.setattr(lmi, "_solve_lmi", lambda build, n: pytest.fail("solved despite a bad setting"))
+    args = {"tau_hi": 3.0, **kw}
+    with pytest.raises(err):
+        lmi_corrected_tau_max([[A_]], [[B_]], args.pop("tau_hi"), **args)
+
+
+def test_bad_matrices_are_named():
+    with pytest.raises(ShapeError, match="A1"):
+        lmi_corrected(np.eye(2), np.eye(3), 0.5)
+    with pytest.raises(ShapeError, match="J"):
+        lmi_seed(np.ones((2, 3)))
+
+
+def test_to_dict_is_the_public_fields():
+    r = lmi_corrected([[A_]], [[B_]], 0.5)
+    assert r.to_dict() == {"feasible": True, "status": "optimal", "form": "corrected (Jensen)", "tau": 0.5,
+                           "beta": None, "verified": True, "note": r.note}
+    assert "[0, tau]" in r.note
