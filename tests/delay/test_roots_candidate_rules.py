@@ -130,9 +130,9 @@ def test_a_root_found_in_the_lower_half_is_stored_as_its_conjugate(monkeypatch):
     assert dropped == 0 and len(acc) == 1 and acc[0][0] == r
 
 
-@pytest.mark.parametrize("im, snapped", [(2.0e-12, True), (5.5e-12, False)])
+@pytest.mark.parametrize("im, snapped", [(2.0e-12, True), (4.0e-12, True), (5.0e-12, False)])
 def test_imaginary_part_below_1e_12_of_one_plus_modulus_is_dropped(monkeypatch, im, snapped):
-    """A Newton result r + j im next to the real root r = -3.48 (a = -10; 1e-12 (1 + |r|) = 4.5e-12):
+    """A Newton result r + j im next to the real root r = -3.48 (a = -10; 1e-12 (1 + |r|) = 4.48e-12):
     snapped to the axis below the line; a point just above it is stored as it is (2 roots counted)."""
     r = real_root(-10.0)
     _stub_newton(monkeypatch, complex(r, im))
