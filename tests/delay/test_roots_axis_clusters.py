@@ -83,3 +83,23 @@ def test_two_close_roots_one_found_twice_stay_two():
     assert upper == [zh, zl] and dropped == 1
     upper, dropped = R._resolve_clusters(ch, [zh, zl, zl, zh])
     assert upper == [zh, zl] and dropped == 2
+
+
+def test_a_complex_double_root_off_the_axis_is_counted_around_itself():
+    """A0 = N (2 x 2 shift), A1 = -0.5 I: det Delta = f(s)^2, f = s + 0.5 e^{-s}, whose root
+    W0(-0.5) = -0.79 + 0.77 j is then double (defective).  The cluster is far from the axis
+    (|Im| 0.77 against the 1e-4 grouping distance): the circle is centred on it, 2 copies at the
+    centroid (a circle centred on the axis would hold no root)."""
+    from scipy.special import lambertw
+
+    r = complex(lambertw(-0.5, 0))
+    A0 = np.diag([1.0], 1)
+    A1 = -0.5 * np.eye(2)
+    ch = R._Char(A0, A1, 1.0, False)
+    upper, dropped = R._resolve_clusters(ch, [r + 1e-8, r - 1e-8j])
+    assert dropped == 0 and len(upper) == 2
+    assert all(abs(z - r) < 1e-12 for z in upper)
+    res = characteristic_roots(A0, A1, 1.0, count=4, method="general")
+    assert res.converged and len(res.roots) == 4
+    want = [r, r, r.conjugate(), r.conjugate()]
+    assert all(abs(z - w) < 1e-10 for z, w in zip(res.roots, want))
