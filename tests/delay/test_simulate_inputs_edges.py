@@ -9,7 +9,7 @@ import pytest
 import scipy.linalg as sla
 
 from uavgames.delay.simulate import DDEResult, simulate_dde
-from uavgames.errors import ParameterError, ShapeError
+from uavgames.errors import NotFiniteError, ParameterError, ShapeError
 
 A0 = np.array([[-0.4, 0.3], [-0.2, -0.1]])
 A1 = np.array([[0.5, -0.8], [0.3, 0.2]])
@@ -84,6 +84,23 @@ def test_bound_must_be_positive(bad):
         simulate_dde(A0, A1, 0.5, X0, 1.0, bound=bad)
 
 
+@pytest.mark.parametrize("x0, err", [
+    ([1.0, 2.0, 3.0], ShapeError), ([[1.0, 2.0]], ShapeError), ([1.0 + 1j, 0.0], ShapeError),
+    (["a", "b"], ShapeError), ([np.nan, 0.0], NotFiniteError),
+])
+def test_bad_initial_states_are_named(x0, err):
+    with pytest.raises(err) as e:
+        simulate_dde(A0, A1, 0.5, x0, 1.0)
+    assert str(e.value).startswith("x0 ")
+
+
+def test_a_bound_below_one_is_a_bound():
+    z = np.zeros((1, 1))
+    assert not simulate_dde(z, z, 0.5, [0.25], 1.0, dt=0.25, bound=0.5).diverged
+    r = simulate_dde(z, [[1.0]], 0.5, [0.25], 1.0, dt=0.25, bound=0.5)  # x = 0.25 (1 + t) reaches 0.5 at t = 1
+    assert r.diverged and r.t[-1] == 1.0 and r.x[-1, 0] > 0.5 and np.all(r.x[:-1, 0] <= 0.5)
+
+
 def test_a_state_equal_to_the_bound_does_not_exceed_it():
     z = np.zeros((1, 1))
     r = simulate_dde(z, z, 0.5, [5.0], 1.0, dt=0.25, bound=5.0)  # x(t) = 5 exactly
@@ -125,6 +142,14 @@ def test_without_delay_the_bound_stops_the_run_too(distributed):
     assert r.diverged
     assert len(r.t) == first + 1
     assert r.x[-1, 0] == pytest.approx(g ** first, rel=1e-12) and r.x[-2, 0] <= 100.0
+
+
+def test_without_delay_an_overflow_to_nan_stops_the_run_without_a_warning():
+    # one RK4 step of h = 1: k2 overflows to inf, k3 = (-inf, inf), k4 = A @ (x + k3) has inf - inf = NaN;
+    # the stop handles it, no RuntimeWarning (the suite turns those into errors)
+    A = np.array([[1e200, -1e200], [1e200, 1e200]])
+    r = simulate_dde(A, np.zeros((2, 2)), 0.0, [1.0, 0.0], 5.0, dt=1.0, bound=np.inf)
+    assert r.diverged and len(r.t) == 2 and np.isnan(r.x[-1]).any()
 
 
 def test_without_delay_and_without_a_bound_overflow_stops_the_run():

@@ -19,8 +19,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from uavgames.delay._common import validate_tau
-from uavgames.errors import DelayError, NotFiniteError, ParameterError, ShapeError
-from uavgames.linalg.checks import as_matrix, as_square
+from uavgames.errors import DelayError, ParameterError
+from uavgames.linalg.checks import as_matrix, as_square, as_vector
 
 __all__ = ["simulate_dde", "DDEResult", "MAX_STEPS"]
 
@@ -63,11 +63,7 @@ def simulate_dde(A0, A1, tau: float, x0, t_final: float, dt: float = 0.01, distr
     A0 = as_square("A0", A0)
     n = A0.shape[0]
     A1 = as_matrix("A1", A1, shape=(n, n))
-    x0 = np.asarray(x0, dtype=float)
-    if x0.shape != (n,):
-        raise ShapeError(f"x0 must have shape ({n},), got {x0.shape}")
-    if not np.all(np.isfinite(x0)):
-        raise NotFiniteError("x0 contains NaN or inf")
+    x0 = as_vector("x0", x0, n)
     tau = validate_tau(tau)
     for name, v in (("t_final", t_final), ("dt", dt)):
         if not (np.isfinite(v) and v > 0):
