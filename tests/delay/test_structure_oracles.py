@@ -261,7 +261,7 @@ def fresh_cache(monkeypatch):
 @pytest.mark.usefixtures("fresh_cache")
 def test_norms_of_small_and_large_matrices_against_dense_numpy():
     rng = np.random.default_rng(11)
-    cases = [rng.standard_normal((5, 5)), rng.standard_normal((70, 70))]
+    cases = [rng.standard_normal((5, 5)), rng.standard_normal((70, 70)), 1e-3 * rng.standard_normal((66, 66))]
     # upper triangular blocks (one-way coupling inside each block), sizes 30, 25, 20, permuted
     blocks = [np.triu(rng.standard_normal((k, k))) + 2 * np.eye(k) for k in (30, 25, 20)]
     blocks[1] *= 0.1  # the smallest singular value and the largest real part are in the middle block
@@ -273,6 +273,7 @@ def test_norms_of_small_and_large_matrices_against_dense_numpy():
         assert _sigma_min(A) == pytest.approx(sv[-1], rel=1e-9)
         assert _abscissa(A) == pytest.approx(np.max(np.linalg.eigvals(A).real), rel=1e-9, abs=1e-12)
     # the cache keeps the values of different matrices of the same shape apart, and norms apart from minima
+    assert _norm2(cases[2]) < 1.0  # below the floor of a max(1, .) somewhere else
     A, B = cases[1], cases[1] + np.eye(70)
     for M in (A, B, A, B):
         sv = np.linalg.svd(M, compute_uv=False)
