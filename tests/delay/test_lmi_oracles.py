@@ -8,12 +8,13 @@ a^2 / tau^2 > b^2: feasible exactly for tau < |a| / |b| when a < 0, never when a
 
 from __future__ import annotations
 
+import cvxpy as cp
 import numpy as np
 import pytest
 
 from uavgames.delay import lmi
 from uavgames.delay.lmi import lmi_corrected, lmi_corrected_tau_max, lmi_seed
-from uavgames.errors import DelayError, ParameterError, ShapeError
+from uavgames.errors import DelayError, NotFiniteError, ParameterError, ShapeError
 
 A_, B_ = -1.0, -0.5  # tau* = |a| / |b| = 2
 TAU_STAR = 2.0
@@ -160,3 +161,89 @@ def test_to_dict_is_the_public_fields():
     assert r.to_dict() == {"feasible": True, "status": "optimal", "form": "corrected (Jensen)", "tau": 0.5,
                            "beta": None, "verified": True, "note": r.note}
     assert "[0, tau]" in r.note
+
+
+# --- the LMI as posed: each constraint X >> Y is cvxpy's PSD(X - Y); evaluated at given P, S -------------
+
+def _posed(monkeypatch, fn, *args):
+    """The constraints ``fn`` hands to the solver, evaluated at a fixed symmetric P, S (parameters)."""
+    seen = {}
+
+    def fake(build, n):
+        seen["build"], seen["n"] = build, n
+        return "infeasible", None, None
+
+    monkeypatch.setattr(lmi, "_solve_lmi", fake)
+    fn(*args)
+    n = seen["n"]
+    rng = np.random.default_rng(3)
+    P0, S0 = (lambda M: M + M.T)(rng.normal(size=(n, n))), (lambda M: M + M.T)(rng.normal(size=(n, n)))
+    P = cp.Parameter((n, n), symmetric=True, value=P0)
+    S = cp.Parameter((n, n), symmetric=True, value=S0)
+    cons = seen["build"](P, S)
+    assert all(isinstance(c, cp.constraints.PSD) for c in cons)
+    return P0, S0, [np.asarray(c.expr.value) for c in cons]
+
+
+def _sym(M):
+    return (M + M.T) / 2
+
+
+J2 = np.array([[-1.0, 0.7], [0.2, -2.0]])  # not symmetric, so every transpose matters
+
+
+def test_the_seed_lmi_posed_is_2_57(monkeypatch):
+    P0, S0, got = _posed(monkeypatch, lmi_seed, J2, 0.8)
+    I1, I2 = np.eye(2), np.eye(4)
+    F2 = np.block([[0.8 * S0, P0 @ J2], [J2.T @ P0, -0.8 * S0]])
+    want = [P0 - I1, S0 - I1, -I1 - _sym(P0 @ J2 + J2.T @ P0), -I2 - _sym(F2)]
+    assert len(got) == 4
+    for g, w in zip(got, want):
+        np.testing.assert_allclose(g, w, rtol=0, atol=1e-12)
+
+
+def test_the_seed_lmi_default_beta_is_one(monkeypatch):
+    P0, S0, got = _posed(monkeypatch, lmi_seed, J2)
+    F2 = np.block([[S0, P0 @ J2], [J2.T @ P0, -S0]])
+    np.testing.assert_allclose(got[3], -np.eye(4) - _sym(F2), rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("tau", [0.0, 0.7])
+def test_the_corrected_lmi_posed_is_jensens(monkeypatch, tau):
+    A1 = np.array([[0.3, -0.4], [0.5, 0.1]])
+    P0, S0, got = _posed(monkeypatch, lmi_corrected, J2, A1, tau)
+    I1 = np.eye(2)
+    if tau == 0:
+        want = [P0 - I1, S0 - I1, -I1 - _sym(P0 @ J2 + J2.T @ P0)]
+    else:
+        F = np.block([[P0 @ J2 + J2.T @ P0 + tau * S0, P0 @ A1], [A1.T @ P0, -S0 / tau]])
+        want = [P0 - I1, S0 - I1, -np.eye(4) - _sym(F)]
+    assert len(got) == len(want)
+    for g, w in zip(got, want):
+        np.testing.assert_allclose(g, w, rtol=0, atol=1e-12)
+
+
+def test_the_solution_is_the_minimum_trace_one():
+    # P = S = I meets every constraint here (F(I, I) <= -I by its eigenvalues), and trace P + trace S >= 2n
+    # under P, S >= I: so the minimum-trace solution is P = S = I
+    A0, A1, tau = np.array([[-1.0, 0.3], [0.2, -2.0]]), np.array([[-0.5, 0.1], [0.0, 0.5]]), 0.5
+    assert np.linalg.eigvalsh(_sym(_F(A0, A1, tau, np.eye(2), np.eye(2)))).max() <= -1
+    r = lmi_corrected(A0, A1, tau)
+    np.testing.assert_allclose(r.P, np.eye(2), atol=1e-6)
+    np.testing.assert_allclose(r.S, np.eye(2), atol=1e-6)
+    assert np.array_equal(r.P, r.P.T) and np.array_equal(r.S, r.S.T)  # P = P', S = S' exactly
+
+
+def test_an_infeasible_lmi_returns_no_matrices():
+    r = lmi_corrected([[A_]], [[B_]], 3.0)
+    assert r.P is None and r.S is None and r.min_margin is None and not r.verified
+
+
+@pytest.mark.parametrize("call, name", [
+    (lambda: lmi_seed(np.ones((2, 3))), "J"), (lambda: lmi_seed(-np.eye(2), "x"), "beta"),
+    (lambda: lmi_seed(-np.eye(2), np.nan), "beta"), (lambda: lmi_corrected(np.ones((2, 3)), np.eye(2), 0.5), "A0"),
+])
+def test_bad_arguments_are_named_first(call, name):
+    with pytest.raises((ShapeError, NotFiniteError)) as e:
+        call()
+    assert str(e.value).startswith(name + " ")

@@ -4,7 +4,7 @@
 * :func:`lmi_corrected`, :func:`lmi_corrected_tau_max` - the delay-dependent
   LMI for the distributed delay ``x' = A0 x + A1 int_{-tau}^0 x(t+s) ds``.
 
-Solved by cvxpy + Clarabel (imported on first use); every returned
+Solved by cvxpy + Clarabel (minimum trace P + S); every returned
 ``P, S`` is re-checked by eigenvalues.
 """
 
@@ -53,7 +53,7 @@ class LmiResult:
 def _solve_lmi(build, n: int) -> tuple[str, FloatArray | None, FloatArray | None]:
     P = cp.Variable((n, n), symmetric=True)
     S = cp.Variable((n, n), symmetric=True)
-    cons = build(cp, P, S)
+    cons = build(P, S)
     prob = cp.Problem(cp.Minimize(cp.trace(P) + cp.trace(S)), cons)
     try:
         with warnings.catch_warnings():
@@ -68,7 +68,7 @@ def _solve_lmi(build, n: int) -> tuple[str, FloatArray | None, FloatArray | None
     return str(prob.status), Pv, Sv
 
 
-def _sym(cp, M):
+def _sym(M):
     return 0.5 * (M + M.T)
 
 
@@ -90,10 +90,10 @@ def lmi_seed(J: ArrayLike, beta: float = 1.0) -> LmiResult:
     n = A.shape[0]
     I1, I2 = np.eye(n), np.eye(2 * n)
 
-    def build(cp, P, S):
+    def build(P, S):
         F1 = P @ A + A.T @ P
         F2 = cp.bmat([[beta * S, P @ A], [A.T @ P, -beta * S]])
-        return [P >> I1, S >> I1, _sym(cp, F1) << -I1, _sym(cp, F2) << -I2]
+        return [P >> I1, S >> I1, _sym(F1) << -I1, _sym(F2) << -I2]
 
     status, P, S = _solve_lmi(build, n)
     verified, margin = False, None
@@ -131,13 +131,13 @@ def lmi_corrected(A0: ArrayLike, A1: ArrayLike, tau: float) -> LmiResult:
     n = A0m.shape[0]
     I1, I2 = np.eye(n), np.eye(2 * n)
 
-    def build(cp, P, S):
+    def build(P, S):
         cons = [P >> I1, S >> I1]
         if tau == 0.0:
-            cons.append(_sym(cp, P @ A0m + A0m.T @ P) << -I1)
+            cons.append(_sym(P @ A0m + A0m.T @ P) << -I1)
         else:
             F = cp.bmat([[P @ A0m + A0m.T @ P + tau * S, P @ A1m], [A1m.T @ P, -S / tau]])
-            cons.append(_sym(cp, F) << -I2)
+            cons.append(_sym(F) << -I2)
         return cons
 
     status, P, S = _solve_lmi(build, n)
