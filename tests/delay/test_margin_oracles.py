@@ -1,0 +1,149 @@
+"""delay.margin against independent oracles (issue 13, mutation review of margin/frequency).
+
+Oracles: the scalar closed form ``tau* = arccos(-a/b) / sqrt(b^2 - a^2)`` (``b < -|a|``); the rightmost
+root of the complex scalar equation ``s = lam + mu e^{-s tau}`` (one eigenvalue pair of a real 2 x 2
+commuting system) from every branch of Lambert W (scipy.special.lambertw), with its crossings
+``|j w - lam| = |mu|``, ``tau = (-arg((j w - lam) / mu) mod 2 pi) / w``; hand-made sweeps whose
+eigenvalues are given functions of ``w``; and the rules the docstrings state (the frequency range
+``[omega_min, omega_max]``, the resolution cut of a pair's crossings).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.special import lambertw
+
+from uavgames.delay import delay_margin
+from uavgames.delay.margin import _polish_crossing, _scan_margin, _unit_crossings
+
+
+# ----------------------------------------------------------------------------- oracles
+def _scalar_margin(a, b):
+    """x' = a x + b x(t - tau), b < -|a|: first crossing (tau, w)."""
+    w = math.sqrt(b * b - a * a)
+    return math.acos(-a / b) / w, w
+
+
+def _alpha_pair(lam, mu, tau):
+    """Rightmost real part of the roots of s = lam + mu e^{-s tau}: s = lam + W_k(mu tau e^{-lam tau}) / tau."""
+    z = mu * tau * np.exp(-lam * tau)
+    return max((lam + lambertw(z, k) / tau).real for k in range(-40, 41))
+
+
+def _pair_crossings(lam, mu, kmax=3):
+    """(tau, w) of the first kmax branches at both crossing frequencies w = Im lam +- sqrt(|mu|^2 - Re lam^2)."""
+    r = math.sqrt(abs(mu) ** 2 - lam.real ** 2)
+    out = []
+    for w in (lam.imag + r, lam.imag - r):
+        if w > 0:
+            th = (-np.angle((1j * w - lam) / mu)) % (2 * math.pi)
+            out += [((th + 2 * math.pi * k) / w, w) for k in range(kmax)]
+    return sorted(out)
+
+
+class _FakeSweep:
+    """A sweep whose eigenvalues mu(w) are given by a function (r of them)."""
+
+    def __init__(self, f, r):
+        self.f, self.r = f, r
+
+    def eig(self, w):
+        return np.asarray(self.f(float(w)), dtype=complex)
+
+    def eig_many(self, ws):
+        return np.array([self.eig(w) for w in ws])
+
+
+WS = np.geomspace(0.01, 100.0, 400)
+
+
+# ----------------------------------------------------------------------------- the scan fallback
+def test_scan_finds_the_first_of_several_instability_windows():
+    """A0 = [[-1, 8], [-8, -1]], A1 = [[0, 1.2], [-1.2, 0]]: the pair lam = -1 + 8j, mu = 1.2j.  Its
+    crossings alternate (8.66 rad/s destabilises, 7.34 rad/s restabilises): unstable on (0.114, 0.294),
+    (0.839, 1.150), (1.564, 2.007), ...  Scanning [0, 8] (step 0.2, first point inside the first window,
+    the second after it, the grid above 1 stable until 1.564) must return the first crossing, 0.114 s."""
+    lam, mu = -1 + 8j, 1.2j
+    cr = _pair_crossings(lam, mu)
+    (t1, w1), (t2, _), (t3, _), (t4, _), (t5, _) = cr[:5]
+    for t, sign in [(t1, 1), (t2, -1), (t3, 1), (t4, -1), (t5, 1)]:  # the windows, from Lambert W
+        assert sign * _alpha_pair(lam, mu, t * (1 - 1e-6)) < 0 < sign * _alpha_pair(lam, mu, t * (1 + 1e-6))
+    assert t1 < 0.2 < t2 < 0.4 and t3 < 1.0 < t4 < 1.175 and 1.525 < t5
+    A0 = np.array([[-1.0, 8.0], [-8.0, -1.0]])
+    A1 = np.array([[0.0, 1.2], [-1.2, 0.0]])
+    tau, w, how = _scan_margin(A0, A1, False, 8.0, math.nan, "frequency-sweep")
+    assert how == "scan"
+    assert tau == pytest.approx(t1, rel=1e-9) and w == pytest.approx(w1, rel=1e-6)
+
+
+# ----------------------------------------------------------------------------- closed-form factors
+@pytest.mark.parametrize("b", [(-4.0, -2.0), (-2.0, -4.0)])
+def test_every_decoupled_pair_factor_is_searched(b):
+    """x' = -x + diag(b) x(t - tau) (two 1 x 1 pair factors, in either order): both closed-form crossings
+    are listed and the margin is the smaller."""
+    exp = sorted(_scalar_margin(-1.0, bb) for bb in b)
+    m = delay_margin(-np.eye(2), np.diag(b))
+    assert m.paths == ("closed-form", "closed-form")
+    assert len(m.crossings) == 2
+    assert m.tau == pytest.approx(exp[0][0], rel=1e-12) and m.omega == pytest.approx(exp[0][1], rel=1e-12)
+    assert m.crossings[1] == pytest.approx(exp[1], rel=1e-12)
+
+
+@pytest.mark.parametrize("lo, hi", [(None, 4.0), (4.0, None), (4.0, 4.0 * (1 + 1e-15))])
+def test_a_closed_form_crossing_on_an_end_of_the_given_range_counts(lo, hi):
+    """x' = -3 x - 5 x(t - tau): crossing at w = sqrt(25 - 9) = 4 exactly, tau = arccos(-0.6) / 4; the range
+    [omega_min, omega_max] is closed, so a range that ends at 4 contains it."""
+    tau, w = _scalar_margin(-3.0, -5.0)
+    assert w == 4.0
+    m = delay_margin([[-3.0]], [[-5.0]], omega_min=lo, omega_max=hi, verify=False)
+    assert m.tau == pytest.approx(tau, rel=1e-12) and m.omega == 4.0
+
+
+def test_the_resolution_cut_of_a_pair_scales_with_its_size():
+    """x' = -5 x + b x(t - tau), b = -sqrt(25 + w^2), w = 2e-6: the crossing is below 1e-6 * 1.05 (|lam| + |mu|)
+    = 1.05e-5, so it is not resolved (the documented cut) and the range in the message starts there."""
+    a, w = -5.0, 2e-6
+    b = -math.sqrt(a * a + w * w)
+    w = math.sqrt(b * b - a * a)
+    assert 1e-7 < w < 1e-5
+    m = delay_margin([[a]], [[b]], verify=False)
+    assert m.delay_independent and math.isinf(m.tau)
+    assert "[1.05e-05, 10.5]" in m.message
+
+
+@pytest.mark.parametrize("lo, hi, found", [(None, 5.0, False), (12.0, 30.0, False), (5.0, 30.0, True)])
+def test_a_swept_factor_is_searched_on_the_given_range(lo, hi, found):
+    """x' = -x - 50 int_{-tau}^0 x (one swept factor): crossing at w = sqrt(2 b - a^2) = sqrt(99), tau in
+    closed form; a range that excludes it finds nothing (det(A0 + tau A1) = -1 - 50 tau has no root tau > 0)."""
+    a, b = 1.0, 50.0
+    w = math.sqrt(2 * b - a * a)
+    tau = (2 * math.pi - math.acos((a * a - b) / b)) / w
+    m = delay_margin([[-a]], [[-b]], distributed=True, omega_min=lo, omega_max=hi, verify=False)
+    assert m.paths == ("sweep",)
+    if found:
+        assert m.tau == pytest.approx(tau, rel=1e-10) and m.omega == pytest.approx(w, rel=1e-10)
+    else:
+        assert m.delay_independent and math.isinf(m.tau) and m.crossings == ()
+
+
+# ----------------------------------------------------------------------------- hand-made sweeps
+def test_a_tangency_records_the_eigenvalue_on_the_circle_not_the_smallest():
+    """|mu_1(w)| = 1 / (1 + 0.5 ln(w / 2)^2) touches the circle at w = 2; mu_2 = 0.2 e^{1.3j} stays well inside
+    (and is the smallest): the recorded eigenvalue is mu_1(2) = e^{0.7j}."""
+    sw = _FakeSweep(lambda w: [0.2 * np.exp(1.3j), np.exp(0.7j) / (1 + 0.5 * math.log(w / 2) ** 2)], 2)
+    found, marginal = _unit_crossings(sw, WS, True)
+    assert marginal == [] and len(found) == 1
+    w, mu = found[0]
+    assert w == pytest.approx(2.0, rel=1e-4)
+    assert mu == pytest.approx(np.exp(0.7j), abs=1e-8)
+
+
+# ----------------------------------------------------------------------------- the polish
+def test_polish_leaves_a_real_root_crossing_alone():
+    """w0 = 0 (a real root through s = 0, exact from det(A0 + tau A1) = 0) is not polished: the input comes
+    back even next to the crossing tau = 1/2 of x' = -x + 2 int x (where a root near s = 0 exists)."""
+    t0 = 0.5 * (1 + 1e-4)
+    assert _polish_crossing(np.array([[-1.0]]), np.array([[2.0]]), True, t0, 0.0) == (t0, 0.0)
