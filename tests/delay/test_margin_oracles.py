@@ -147,3 +147,53 @@ def test_polish_leaves_a_real_root_crossing_alone():
     back even next to the crossing tau = 1/2 of x' = -x + 2 int x (where a root near s = 0 exists)."""
     t0 = 0.5 * (1 + 1e-4)
     assert _polish_crossing(np.array([[-1.0]]), np.array([[2.0]]), True, t0, 0.0) == (t0, 0.0)
+
+
+# ----------------------------------------------------------------------------- real roots through s = 0, messages
+def test_a_real_root_crossing_above_one_second():
+    """x' = -x + 0.5 int_{-tau}^0 x: det(A0 + tau A1) = -1 + 0.5 tau = 0 at tau = 2 (s = 0 a root there), and no
+    oscillatory crossing: z = e^{-j w tau} = 1 + (w^2 + j w lam) / c = 1 + 2 (w^2 - j w) has |z| > 1 for w > 0."""
+    ws = np.geomspace(1e-4, 1e3, 1001)
+    assert np.all(np.abs(1 + 2 * (ws ** 2 - 1j * ws)) > 1)
+    m = delay_margin([[-1.0]], [[0.5]], distributed=True)
+    assert m.tau == pytest.approx(2.0, rel=1e-12) and m.omega == 0.0
+    assert m.crossings == ((m.tau, 0.0),) and m.verified_below and m.verified_above
+
+
+def test_complex_roots_of_det_a0_plus_tau_a1_are_not_crossings():
+    """x' = A0 x + c int_{-tau}^0 x, A0 = [[-1, 1], [-1, -1]] (lam = -1 +- j), c = 0.1: det(A0 + tau c I) =
+    (c tau - 1)^2 + 1 has only the complex roots tau = 10 +- 10j, so no real root passes s = 0.  The margin
+    is the oscillatory crossing: for lam = -1 + j, z = 1 + (w^2 + j w lam) / c on the unit circle is the
+    quartic (w^2 - w + c)^2 + w^2 - c^2 = 0 (lam = -1 - j gives none), tau = (-arg z mod 2 pi) / w."""
+    c, lam = 0.1, -1 + 1j
+    ws = [x.real for x in np.roots([1.0, -2.0, 2 + 2 * c, -2 * c, 0.0]) if abs(x.imag) < 1e-12 and x.real > 1e-9]
+    exp = min(((-np.angle(1 + (w * w + 1j * w * lam) / c)) % (2 * math.pi) / w, w) for w in ws)
+    m = delay_margin(np.array([[-1.0, 1.0], [-1.0, -1.0]]), c * np.eye(2), distributed=True)
+    assert all(w > 0 for _, w in m.crossings)
+    assert m.tau == pytest.approx(exp[0], rel=1e-9) and m.omega == pytest.approx(exp[1], rel=1e-9)
+    assert m.verified_below and m.verified_above
+
+
+def test_message_of_a_first_crossing_has_nothing_appended():
+    tau, w = _scalar_margin(-1.0, -2.0)
+    m = delay_margin([[-1.0]], [[-2.0]])
+    assert m.message == f"first crossing at tau = {tau:.6g} s, w = {w:.6g} rad/s"
+
+
+def test_message_of_a_closed_form_system_names_the_given_range():
+    """x' = -2 x + x(t - tau) (|b| < |a|: no crossing), searched on [0.5, 3]."""
+    m = delay_margin([[-2.0]], [[1.0]], omega_min=0.5, omega_max=3.0)
+    assert m.delay_independent
+    assert m.message == "no imaginary-axis crossing for w in [0.5, 3] rad/s: stable for every tau >= 0"
+
+
+@pytest.mark.parametrize("method", ["general", "auto"])
+def test_unresolved_brackets_of_the_boundary_case_are_named(method):
+    """x' = J x + J x(t - tau), J defective with the real eigenvalue -1 (beta = 1, a boundary case that holds
+    for every delay): |mu(w)| -> 1 as w -> 0 within rounding, brackets there are not counted but named."""
+    V = np.array([[1.0, 0.3], [0.2, 1.0]])
+    J = V @ np.array([[-1.0, 1.0], [0.0, -1.0]]) @ np.linalg.inv(V)
+    m = delay_margin(J, J, method=method)
+    assert m.delay_independent and math.isinf(m.tau)
+    assert "unresolved near-unit-modulus bracket(s) at w <= " in m.message
+    assert "(|mu| within 1e-06 of 1, rounding level: a boundary case) were not counted" in m.message
