@@ -197,3 +197,41 @@ def test_unresolved_brackets_of_the_boundary_case_are_named(method):
     assert m.delay_independent and math.isinf(m.tau)
     assert "unresolved near-unit-modulus bracket(s) at w <= " in m.message
     assert "(|mu| within 1e-06 of 1, rounding level: a boundary case) were not counted" in m.message
+
+
+# ----------------------------------------------------------------------------- which brackets are refined
+def _crossing(wc, k, phase):
+    """|mu(w)| = k / (k - 1 + w / wc) crosses 1 at w = wc (from outside to inside), with arg mu = phase."""
+    return lambda w: k / (k - 1 + w / wc) * np.exp(1j * phase)
+
+
+@pytest.mark.parametrize("batched", [True, False])
+def test_the_brackets_that_can_give_the_smallest_delay_are_refined_to_1e_8(batched):
+    """Four crossings of |mu| = 1 at w = 1, 3, 2, 5 with arg mu = 0.5, 1.515, 2 pi - 0.005 and 4.0: delays
+    0.5, 0.505 (within 2 % of the smallest), (2 pi - 0.005) / 2 (an argument next to 2 pi, which may wrap to a
+    delay near 0, so it is refined as well) and 0.8 (more than 2 % above: an estimate).  The refined ones
+    are found to 1e-8 (the bisection's rtol), the estimate to the 1e-4 of the coarse brackets."""
+    f = [_crossing(1.0, 2.0, 0.5), _crossing(3.0, 2.0, 1.515), _crossing(2.0, 3.0, 2 * math.pi - 0.005),
+         _crossing(5.0, 2.0, 4.0)]
+    sw = _FakeSweep(lambda w: [g(w)[()] for g in f], 4)
+    found, marginal = _unit_crossings(sw, WS, batched)
+    assert marginal == [] and len(found) == 4
+    got = {round(float(np.angle(mu)) % (2 * math.pi), 2): w for w, mu in found}
+    assert set(got) == {0.5, 1.51, round(2 * math.pi - 0.005, 2), 4.0}
+    assert got[0.5] == pytest.approx(1.0, rel=1e-8)
+    assert got[1.51] == pytest.approx(3.0, rel=1e-8)
+    assert got[round(2 * math.pi - 0.005, 2)] == pytest.approx(2.0, rel=1e-8)
+    assert got[4.0] == pytest.approx(5.0, rel=1e-4)
+
+
+@pytest.mark.parametrize("phase", [0.005, 0.3])
+def test_a_crossing_whose_argument_is_near_zero_is_refined(phase):
+    """arg mu = 0.005 at w = 2 (delay 0.0025, the smallest; its argument is within 1e-2 of 0, so it is not
+    trusted as an estimate) or 0.3 (delay 0.15, the smallest) next to the crossing at w = 1 with delay 0.5:
+    both are refined to 1e-8 when the small one is."""
+    f = [_crossing(1.0, 2.0, 0.5), _crossing(2.0, 3.0, phase)]
+    sw = _FakeSweep(lambda w: [g(w)[()] for g in f], 2)
+    found, _ = _unit_crossings(sw, WS, True)
+    ws = sorted(w for w, _ in found)
+    assert len(ws) == 2
+    assert ws[1] == pytest.approx(2.0, rel=1e-8)
