@@ -154,6 +154,10 @@ def test_as_real_scalar():
 
 def test_validate_tau_uses_the_given_name_and_keeps_zero():
     assert validate_tau(0) == 0.0 and validate_tau(-0.0) == 0.0
+    with pytest.raises(DelayError, match=r"^tau = -1 s is negative"):
+        validate_tau(-1.0)
+    with pytest.raises(DelayError, match=r"^tau must be a number"):
+        validate_tau("x")
     with pytest.raises(DelayError, match="^tau_hi "):
         validate_tau(-1.0, "tau_hi")
     with pytest.raises(DelayError, match="^tau_hi is NaN"):
@@ -186,7 +190,13 @@ def test_sorted_desc_by_real_part_then_imaginary_part():
     np.testing.assert_array_equal(got, np.array(want, dtype=complex))
     # a real-part difference above the rounding wins over the imaginary part
     np.testing.assert_array_equal(_sorted_desc([1 + 5j, 1 + 1e-9 - 5j]), [1 + 1e-9 - 5j, 1 + 5j])
-    np.testing.assert_array_equal(_sorted_desc(np.array([[2.0, 1.0], [3.0, 0.0]])), [3, 2, 1, 0])
+    real = _sorted_desc(np.array([[2.0, 1.0], [3.0, 0.0]]))
+    assert real.dtype == np.complex128
+    np.testing.assert_array_equal(real, [3, 2, 1, 0])
+    one = _sorted_desc([2.0])
+    assert one.dtype == np.complex128 and one.tolist() == [2.0]
+    # real parts equal to 10 decimals are a tie (a conjugate pair computed 3e-11 apart): Im > 0 first
+    np.testing.assert_array_equal(_sorted_desc([1 + 3e-11 - 1j, 1 + 1j]), [1 + 1j, 1 + 3e-11 - 1j])
     e = _sorted_desc([])
     assert e.size == 0 and e.dtype == np.complex128
 

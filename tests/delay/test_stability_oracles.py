@@ -52,6 +52,14 @@ def test_default_distributed_tolerance_is_at_tau_zero():
     assert axis_tolerance(A0, A1, 2.0, distributed=True) == pytest.approx(13e-9, rel=1e-14)
 
 
+def test_tolerance_without_a_delayed_matrix():
+    """_tol(A0, None, ...) = AXIS_RTOL max(1, ||A0||_2), whatever tau and the form."""
+    A0 = np.array([[-3.0, 0.0], [0.0, 1.0]])
+    for tau, dist in ((0.0, False), (2.0, True), (5.0, False)):
+        assert stability_module._tol(A0, None, tau, dist) == pytest.approx(3e-9, rel=1e-14)
+    assert stability_module._tol(0.1 * A0, None, 1.0, True) == pytest.approx(1e-9, rel=1e-14)
+
+
 def test_classify_abscissa_of_non_finite_values():
     for tol in (0.0, 1e-9, 5.0):
         assert classify_abscissa(math.inf, tol) is Stability.UNSTABLE

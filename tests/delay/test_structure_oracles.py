@@ -228,6 +228,18 @@ def test_pair_of_2x2_blocks():
     # a 2 x 2 block with (nearly) equal eigenvalues is a cluster: refused
     tc = np.array([[-1.0, 1e-4], [-1e-4, -1.0]])
     assert _pair_of(tc, 0.5 * tc) is None
+    # the commutation test is relative to ||t0|| ||t1||: a pair 5e-11 (relative) off commuting is refused at
+    # every scale (here ||t0|| ||t1|| = 0.03 and 3e4), a commuting one is accepted at every scale
+    E = np.array([[1.0, 0.0], [0.0, -1.0]])
+    for scale in (0.1, 100.0):
+        ts = scale * t0
+        t1 = 0.5 * ts
+        assert _pair_of(ts, t1) is not None
+        assert _pair_of(ts, t1 + 3e-11 * np.linalg.norm(t1) * E) is None
+    rng = np.random.default_rng(21)
+    for _ in range(20):
+        big = 1e3 * _rand_with_spectrum([complex(rng.uniform(-2, 0), rng.uniform(0.5, 3))], int(rng.integers(1e6)))
+        assert _pair_of(big, 0.25 * np.eye(2) - 0.7 * big) is not None
     # 1 x 1
     lam, mu = _pair_of(np.array([[-2.0]]), np.array([[0.25]]))
     assert lam.tolist() == [-2.0 + 0j] and mu.tolist() == [0.25 + 0j]
