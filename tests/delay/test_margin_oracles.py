@@ -235,3 +235,42 @@ def test_a_crossing_whose_argument_is_near_zero_is_refined(phase):
     ws = sorted(w for w, _ in found)
     assert len(ws) == 2
     assert ws[1] == pytest.approx(2.0, rel=1e-8)
+
+
+# ----------------------------------------------------------------------------- s = 0 a root for every delay
+def _tol_every(A0, A1, tau, distributed):
+    """The documented axis tolerance 1e-9 max(1, ||A0|| + w ||A1||), w = 1 retarded, tau distributed."""
+    w = tau if distributed else 1.0
+    return 1e-9 * max(1.0, np.linalg.norm(A0, 2) + w * np.linalg.norm(A1, 2))
+
+
+@pytest.mark.parametrize("d, every", [(1.5e-9, True), (2.5e-9, False)])
+def test_a_retarded_sum_singular_within_the_tolerance_of_both_matrices(d, every):
+    """A0 = -1, A1 = 1 - d: sigma_min(A0 + A1) = d against tol = 1e-9 (||A0|| + ||A1||) ~ 2e-9 (not 1e-9 ||A0||):
+    d = 1.5e-9 is singular for every delay, 2.5e-9 is not (but marginal at tau = 0 either way)."""
+    A0, A1 = np.array([[-1.0]]), np.array([[1.0 - d]])
+    assert (abs(float(A0[0, 0] + A1[0, 0])) <= _tol_every(A0, A1, 0.0, False)) is every
+    m = delay_margin(A0, A1)
+    assert m.tau == 0.0 and m.method == "marginal-at-zero" and m.zero_root_for_every_tau is every
+
+
+def test_a_sum_exactly_at_the_tolerance_is_singular():
+    """A0 + A1 = -1e-9 = -tol: sigma_min <= tol counts as singular (s = 0 a root for every delay)."""
+    m = delay_margin([[-1e-9]], [[0.0]])
+    assert m.zero_root_for_every_tau is True and m.method == "marginal-at-zero"
+
+
+def test_a_small_distributed_pencil_is_not_singular_for_every_delay():
+    """A0 = 1e-10, A1 = -1e-10 (distributed): det(A0 + tau A1) = 1e-10 (1 - tau) is within the tolerance
+    1e-9 only for |1 - tau| <= 10 (e.g. at tau = 0 and 1, not at tau = 100): not a root for every delay."""
+    A0, A1 = np.array([[1e-10]]), np.array([[-1e-10]])
+    for tau, small in [(0.0, True), (1.0, True), (100.0, False)]:
+        assert (abs(float(A0[0, 0] + tau * A1[0, 0])) <= _tol_every(A0, A1, tau, True)) is small
+    m = delay_margin(A0, A1, distributed=True)
+    assert m.tau == 0.0 and m.zero_root_for_every_tau is False
+
+
+def test_a_distributed_system_without_a_delayed_term():
+    """x' = -x + 0 int x: no crossing, nothing singular (det(A0 + tau 0) = -1)."""
+    m = delay_margin([[-1.0]], [[0.0]], distributed=True)
+    assert m.delay_independent and math.isinf(m.tau) and m.zero_root_for_every_tau is False
