@@ -249,7 +249,7 @@ def test_a_retarded_sum_singular_within_the_tolerance_of_both_matrices(d, every)
     """A0 = -1, A1 = 1 - d: sigma_min(A0 + A1) = d against tol = 1e-9 (||A0|| + ||A1||) ~ 2e-9 (not 1e-9 ||A0||):
     d = 1.5e-9 is singular for every delay, 2.5e-9 is not (but marginal at tau = 0 either way)."""
     A0, A1 = np.array([[-1.0]]), np.array([[1.0 - d]])
-    assert (abs(float(A0[0, 0] + A1[0, 0])) <= _tol_every(A0, A1, 0.0, False)) is every
+    assert bool(abs(float(A0[0, 0] + A1[0, 0])) <= _tol_every(A0, A1, 0.0, False)) is every
     m = delay_margin(A0, A1)
     assert m.tau == 0.0 and m.method == "marginal-at-zero" and m.zero_root_for_every_tau is every
 
@@ -265,7 +265,7 @@ def test_a_small_distributed_pencil_is_not_singular_for_every_delay():
     1e-9 only for |1 - tau| <= 10 (e.g. at tau = 0 and 1, not at tau = 100): not a root for every delay."""
     A0, A1 = np.array([[1e-10]]), np.array([[-1e-10]])
     for tau, small in [(0.0, True), (1.0, True), (100.0, False)]:
-        assert (abs(float(A0[0, 0] + tau * A1[0, 0])) <= _tol_every(A0, A1, tau, True)) is small
+        assert bool(abs(float(A0[0, 0] + tau * A1[0, 0])) <= _tol_every(A0, A1, tau, True)) is small
     m = delay_margin(A0, A1, distributed=True)
     assert m.tau == 0.0 and m.zero_root_for_every_tau is False
 
