@@ -247,11 +247,15 @@ def _tol_every(A0, A1, tau, distributed):
 @pytest.mark.parametrize("d, every", [(1.5e-9, True), (2.5e-9, False)])
 def test_a_retarded_sum_singular_within_the_tolerance_of_both_matrices(d, every):
     """A0 = -1, A1 = 1 - d: sigma_min(A0 + A1) = d against tol = 1e-9 (||A0|| + ||A1||) ~ 2e-9 (not 1e-9 ||A0||):
-    d = 1.5e-9 is singular for every delay, 2.5e-9 is not (but marginal at tau = 0 either way)."""
+    d = 1.5e-9 is singular for every delay (margin 0); 2.5e-9 is not, and |b| < |a| has no crossing."""
     A0, A1 = np.array([[-1.0]]), np.array([[1.0 - d]])
     assert bool(abs(float(A0[0, 0] + A1[0, 0])) <= _tol_every(A0, A1, 0.0, False)) is every
     m = delay_margin(A0, A1)
-    assert m.tau == 0.0 and m.method == "marginal-at-zero" and m.zero_root_for_every_tau is every
+    assert m.zero_root_for_every_tau is every
+    if every:
+        assert m.tau == 0.0 and m.method == "marginal-at-zero"
+    else:
+        assert m.delay_independent and math.isinf(m.tau)
 
 
 def test_a_sum_exactly_at_the_tolerance_is_singular():
