@@ -235,7 +235,8 @@ class ExactValue:
         with np.errstate(over="ignore"):
             c = self.game.q * d * d
         if not np.all(np.isfinite(c)):
-            raise NotFiniteError(f"q delta^2 overflows for |delta| up to {np.max(np.abs(d)):.3g} m; rescale the problem")
+            raise NotFiniteError(f"q delta^2 overflows for |delta| up to {np.max(np.abs(d)):.3g} m; "
+                                 "rescale the problem")
         return np.sign(d) * self._abs_p(c)
 
     def delta_of_p(self, p: ArrayLike) -> NDArray:
@@ -294,16 +295,10 @@ class ExactValue:
         return (lambda d: self.velocities(d)[0]), (lambda d: self.velocities(d)[1])
 
 
-def _newton_root(c: NDArray, lam_p: float, lam_e: float, rp: NDArray, re: NDArray) -> NDArray:
-    """Vectorised safeguarded Newton for ``G(p) = c > 0``, ``p > 0`` (``G`` increasing there).
-
-    Starts from whichever of ``sqrt(c / c2)`` and ``(c - beta) / (lam_p - lam_e)`` (the roots of
-    the small- and the large-``p`` asymptotes ``c2 p^2`` and ``(lam_p - lam_e) p + beta`` of ``G``)
-    has the smaller residual, keeps a bracket ``G(lo) < c <= G(hi)`` and bisects whenever a Newton
-    step leaves it; stops at the rounding level of ``G`` (a few ulps in ``p``).  From that start it
-    takes at most 7 steps (measured over ``c`` in ``[1e-12, 1e8]``; the start ``max`` of the two,
-    used before, halved a far start for up to 25 steps when ``c`` is small and ``beta < 0``).
-    """
+def _newton_start(c: NDArray, lam_p: float, lam_e: float, rp: NDArray, re: NDArray) -> NDArray:
+    """The start of :func:`_newton_root`: whichever of ``sqrt(c / c2)`` and ``(c - beta) / (lam_p - lam_e)``
+    (the roots of the small- and the large-``p`` asymptotes ``c2 p^2`` and ``(lam_p - lam_e) p + beta`` of
+    ``G``, from ``log cosh x ~ x^2 / 2`` and ``~ |x| - log 2``) has the smaller residual ``|G - c|``."""
     ap, ae = 0.5 / rp, 0.5 / re
     wp, we = 2.0 * rp * lam_p, 2.0 * re * lam_e
     c2 = (lam_p / rp - lam_e / re) / 4.0
@@ -313,7 +308,23 @@ def _newton_root(c: NDArray, lam_p: float, lam_e: float, rp: NDArray, re: NDArra
     def residual(x):
         return np.abs(wp * log_cosh(ap * x) - we * log_cosh(ae * x) - c)
 
-    p = np.where(residual(small) <= residual(large), small, large)
+    return np.where(residual(small) <= residual(large), small, large)
+
+
+def _newton_root(c: NDArray, lam_p: float, lam_e: float, rp: NDArray, re: NDArray,
+                 p0: NDArray | None = None) -> NDArray:
+    """Vectorised safeguarded Newton for ``G(p) = c > 0``, ``p > 0`` (``G`` increasing there).
+
+    Starts from :func:`_newton_start` (or ``p0 > 0``, for tests of the safeguard), keeps a bracket
+    ``G(lo) < c <= G(hi)`` and bisects whenever a Newton step leaves it; stops at the rounding level
+    of ``G`` (a few ulps in ``p``).  From that start it takes at most 7 steps and never leaves the
+    bracket (measured over ``c`` in ``[1e-12, 1e8]`` and 308 games: the bisection is a safeguard that
+    start never needs; the start ``max`` of the two, used before, halved a far start for up to 25
+    steps when ``c`` is small and ``beta < 0``).
+    """
+    ap, ae = 0.5 / rp, 0.5 / re
+    wp, we = 2.0 * rp * lam_p, 2.0 * re * lam_e
+    p = _newton_start(c, lam_p, lam_e, rp, re) if p0 is None else np.broadcast_to(np.asarray(p0, float), c.shape)
     lo, hi = np.zeros_like(c), p.copy()
     for _ in range(2100):  # bracket: G(hi) >= c
         short = wp * log_cosh(ap * hi) - we * log_cosh(ae * hi) < c
