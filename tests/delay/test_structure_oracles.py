@@ -208,6 +208,9 @@ def test_clusters_by_hand():
     assert _clusters([]) == []
     ev = [np.array([-1.0 + 0j]), np.array([-3.0 + 0j]), np.array([-1.0005 + 0j]), np.array([-3.1 + 0j])]
     assert _clusters(ev) == [0, 1, 0, 3]
+    # neighbours in the flat list, and a gap just above 1e-3 (1 + max |lam|) = 2.0025e-3
+    assert _clusters([np.array([-1.0 + 0j]), np.array([-1.0005 + 0j])]) == [0, 0]
+    assert _clusters([np.array([-1.0 + 0j]), np.array([-1.0025 + 0j])]) == [0, 1]
     # the tolerance is relative to 1 + max |lam|: 1e-3 (1 + 100) = 0.101 at |lam| = 100
     ev = [np.array([100.0 + 0j]), np.array([100.1 + 0j]), np.array([100.2 + 0j]), np.array([100.5 + 0j])]
     assert _clusters(ev) == [0, 0, 0, 3]
@@ -240,6 +243,18 @@ def test_pair_of_2x2_blocks():
     for _ in range(20):
         big = 1e3 * _rand_with_spectrum([complex(rng.uniform(-2, 0), rng.uniform(0.5, 3))], int(rng.integers(1e6)))
         assert _pair_of(big, 0.25 * np.eye(2) - 0.7 * big) is not None
+    # the cluster test of a 2 x 2 block: |Im lam| <= 1e-3 (1 + |lam|) (= 2e-3 at |lam| = 1)
+    for im, is_pair in ((1e-3, False), (1.9e-3, False), (2.5e-3, True)):
+        tb = np.array([[-1.0, im], [-im, -1.0]])
+        assert (_pair_of(tb, 0.5 * tb) is not None) is is_pair
+    # a 2 x 2 block with real eigenvalues (never a real Schur block) is not a pair
+    tr = np.array([[-1.0, 1.0], [0.0, -2.0]])
+    assert _pair_of(tr, 0.5 * tr) is None
+    # the fit t1 = alpha I + beta t0 is accepted to 10 TRIANGULAR_RTOL ||t1||: 3e-12 (relative) off is a pair
+    ts = 0.1 * t0
+    t1 = 0.5 * ts
+    lam, mu = _pair_of(ts, t1 + 3e-12 * np.linalg.norm(t1) * E)
+    assert mu[0] == pytest.approx(0.5 * lam[0], rel=1e-10)
     # 1 x 1
     lam, mu = _pair_of(np.array([[-2.0]]), np.array([[0.25]]))
     assert lam.tolist() == [-2.0 + 0j] and mu.tolist() == [0.25 + 0j]
