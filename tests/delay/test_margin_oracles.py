@@ -278,3 +278,25 @@ def test_a_distributed_system_without_a_delayed_term():
     """x' = -x + 0 int x: no crossing, nothing singular (det(A0 + tau 0) = -1)."""
     m = delay_margin([[-1.0]], [[0.0]], distributed=True)
     assert m.delay_independent and math.isinf(m.tau) and m.zero_root_for_every_tau is False
+
+
+def test_a_smallest_delay_with_an_argument_above_pi_is_refined():
+    """Crossings at w = 1 (arg 0.5: delay 0.5) and w = 10 (arg 4.0 > pi: delay 0.4, the smallest): the one at
+    w = 10 is found to 1e-8, its delay taken from the argument in [0, 2 pi)."""
+    f = [_crossing(1.0, 2.0, 0.5), _crossing(10.0, 2.0, 4.0)]
+    sw = _FakeSweep(lambda w: [g(w)[()] for g in f], 2)
+    found, _ = _unit_crossings(sw, WS, True)
+    ws = sorted(w for w, _ in found)
+    assert len(ws) == 2 and ws[1] == pytest.approx(10.0, rel=1e-8)
+
+
+def test_the_estimate_uses_only_the_eigenvalue_that_crosses():
+    """mu_1 = 3 e^{0.1j} stays outside the circle at every w; mu_2 crosses at w = 2 (arg 3: delay 1.5) and
+    mu_3 at w = 1 (arg 0.5: delay 0.5, the smallest).  mu_1's argument is no crossing's: the w = 1 crossing is
+    the one refined to 1e-8, and each crossing is recorded with its own eigenvalue."""
+    f = [lambda w: 3.0 * np.exp(0.1j), _crossing(2.0, 2.0, 3.0), _crossing(1.0, 2.0, 0.5)]
+    sw = _FakeSweep(lambda w: [complex(g(w)) for g in f], 3)
+    found, _ = _unit_crossings(sw, WS, True)
+    got = sorted((w, round(float(np.angle(mu)), 6)) for w, mu in found)
+    assert [a for _, a in got] == [0.5, 3.0]
+    assert got[0][0] == pytest.approx(1.0, rel=1e-8) and got[1][0] == pytest.approx(2.0, rel=1e-4)
