@@ -68,3 +68,29 @@ def test_closed_form_path_drops_nothing():
     r = characteristic_roots(np.array([[-1.0]]), np.array([[-2.0]]), 1.0)
     assert r.paths == ("closed-form",) and r.dropped == 0
     assert r.distributed is False
+
+
+def _dist_residual(s, A0m, A1m, tau):
+    c = (1 - np.exp(-s * tau)) / s
+    D = s * np.eye(len(A0m)) - A0m - c * A1m
+    scale = abs(s) + np.linalg.norm(A0m, 2) + abs(c) * np.linalg.norm(A1m, 2)
+    return np.linalg.svd(D, compute_uv=False)[-1] / scale
+
+
+@pytest.mark.parametrize("method", ["auto", "general"])
+def test_distributed_result_and_its_residuals(method):
+    """Distributed, both paths: flagged distributed, every residual is the one of the distributed
+    Delta (written here) and tiny; a retarded Delta at these roots is far from singular."""
+    r = characteristic_roots(A0, A1, 2.0, True, count=4, method=method)
+    assert r.distributed is True and r.paths == ("collocation",) and r.nodes[0] >= 10
+    assert np.all(np.isfinite(r.residuals)) and np.all(r.residuals < 1e-12)
+    for s, res in zip(r.roots, r.residuals):
+        assert _dist_residual(s, A0, A1, 2.0) < 1e-12
+        D = s * np.eye(2) - A0 - np.exp(-2.0 * s) * A1
+        assert np.linalg.svd(D, compute_uv=False)[-1] > 1e-3
+
+
+def test_closed_form_result_fields():
+    r = characteristic_roots(np.array([[-1.0]]), np.array([[-2.0]]), 1.0, count=3)
+    assert r.nodes == (0,)
+    assert np.all(np.isfinite(r.residuals)) and np.all(r.residuals < 1e-13)
