@@ -300,3 +300,28 @@ def test_the_estimate_uses_only_the_eigenvalue_that_crosses():
     got = sorted((w, round(float(np.angle(mu)), 6)) for w, mu in found)
     assert [a for _, a in got] == [0.5, 3.0]
     assert got[0][0] == pytest.approx(1.0, rel=1e-8) and got[1][0] == pytest.approx(2.0, rel=1e-4)
+
+
+@pytest.mark.parametrize("crossings", [
+    [(2.0, 3.0, 0.005)],                                  # one crossing, argument next to 0
+    [(2.0, 3.0, 2 * math.pi - 0.005)],                    # one crossing, argument next to 2 pi
+    [(2.0, 3.0, 2 * math.pi - 0.005), (3.0, 2.0, 0.005)],  # two, both next to 0 mod 2 pi
+    [(0.5, 2.0, 3.0)],                                    # one crossing with a delay (6 s) far above 1 / w
+    [(0.5, 2.0, 3.0), (4.0, 2.0, 2.0)],                   # delays 6 s and 0.5 s
+])
+def test_every_bracket_that_can_give_the_smallest_delay_is_refined(crossings):
+    """A crossing whose argument is within 1e-2 of 0 mod 2 pi may give a delay near 0 (or near 2 pi / w), so it is
+    refined to 1e-8 whatever the others; the smallest delay's crossing is refined to 1e-8 whatever its size."""
+    f = [_crossing(wc, k, ph) for wc, k, ph in crossings]
+    sw = _FakeSweep(lambda w: [complex(g(w)) for g in f], len(f))
+    found, marginal = _unit_crossings(sw, WS, True)
+    assert marginal == [] and len(found) == len(crossings)
+    smallest = min((ph / wc, wc) for wc, _, ph in crossings if 1e-2 <= ph <= 2 * math.pi - 1e-2) \
+        if any(1e-2 <= ph <= 2 * math.pi - 1e-2 for _, _, ph in crossings) else None
+    for wc, _, ph in crossings:
+        w = min((w for w, _ in found), key=lambda x: abs(x / wc - 1))
+        wraps = ph < 1e-2 or ph > 2 * math.pi - 1e-2
+        if wraps or (smallest is not None and wc == smallest[1]):
+            assert w == pytest.approx(wc, rel=1e-8)
+        else:
+            assert w == pytest.approx(wc, rel=1e-4)
