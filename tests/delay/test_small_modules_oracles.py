@@ -177,8 +177,17 @@ def test_pair_checks_and_returns_float_matrices():
         _pair(np.eye(2), np.ones((2, 3)))
     with pytest.raises(ShapeError, match=r"3x2"):
         _pair(np.eye(2), np.ones((3, 2)))
-    with pytest.raises(ShapeError):
+    with pytest.raises(ShapeError, match="^A0 is empty"):
         _pair(np.zeros((0, 0)), np.zeros((0, 0)))
+    # each check names its matrix
+    with pytest.raises(ShapeError, match="^A0 must be square"):
+        _pair(np.ones((2, 3)), np.eye(2))
+    with pytest.raises(ShapeError, match="^A1 must be a 2-D matrix"):
+        _pair(np.eye(2), np.ones(3))
+    with pytest.raises(NotFiniteError, match="^A0 contains NaN"):
+        _pair([[np.nan]], [[1.0]])
+    with pytest.raises(NotFiniteError, match="^A1 contains NaN"):
+        _pair([[1.0]], [[np.inf]])
 
 
 def test_sorted_desc_by_real_part_then_imaginary_part():
