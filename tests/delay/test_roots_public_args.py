@@ -94,3 +94,20 @@ def test_closed_form_result_fields():
     r = characteristic_roots(np.array([[-1.0]]), np.array([[-2.0]]), 1.0, count=3)
     assert r.nodes == (0,)
     assert np.all(np.isfinite(r.residuals)) and np.all(r.residuals < 1e-13)
+
+
+def test_dropped_candidates_of_decoupled_blocks_add_up():
+    """Two decoupled dense 2 x 2 blocks: each is collocated on its own, so the full system's dropped
+    count is the sum of the counts of the two blocks solved separately (both non-zero here)."""
+    P0, P1 = np.array([[-0.422, 0.214], [0.217, 2.118]]), np.array([[-1.112, -0.378], [2.043, 0.647]])
+    Q0, Q1 = np.array([[-0.291, 1.439], [0.0, 0.324]]), np.array([[0.952, -0.301], [1.437, -0.633]])
+    tau = 0.4
+    dp = characteristic_roots(P0, P1, tau, count=6, method="general").dropped
+    dq = characteristic_roots(Q0, Q1, tau, count=6, method="general").dropped
+    assert dp > 0 and dq > 0
+    B0 = np.zeros((4, 4))
+    B1 = np.zeros((4, 4))
+    B0[:2, :2], B1[:2, :2], B0[2:, 2:], B1[2:, 2:] = P0, P1, Q0, Q1
+    r = characteristic_roots(B0, B1, tau, count=6, method="general")
+    assert r.paths == ("collocation", "collocation")
+    assert r.dropped == dp + dq
