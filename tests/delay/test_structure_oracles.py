@@ -171,10 +171,13 @@ def test_strongly_connected_components_with_copies():
     ref = _parts(A0, A1, method="general")
     assert len(ref) == 1 and ref[0].kind == "general" and ref[0].copies == 1
     np.testing.assert_array_equal(ref[0].A0, A0)
+    np.testing.assert_array_equal(ref[0].A1, A1)
+    _check_factorisation(A0, A1, ref)
     # two decoupled identical agents: copies 2 on the reference path too
     A0d, A1d = np.kron(np.eye(2), B), np.kron(np.eye(2), C)
     ref = _parts(A0d, A1d, method="general")
     assert len(ref) == 1 and ref[0].copies == 2 and ref[0].kind == "general"
+    _check_factorisation(A0d, A1d, ref)
     auto = _parts(A0d, A1d)
     assert len(auto) == 1 and auto[0].copies == 2 and auto[0].kind == "pair"
     _check_factorisation(A0d, A1d, auto)
