@@ -325,3 +325,79 @@ def test_every_bracket_that_can_give_the_smallest_delay_is_refined(crossings):
             assert w == pytest.approx(wc, rel=1e-8)
         else:
             assert w == pytest.approx(wc, rel=1e-4)
+
+
+# ----------------------------------------------------------------------------- not stable at tau = 0
+_EVERY = "; s = 0 is a characteristic root for every delay (Delta(0) singular): marginal at best for all tau"
+
+
+def _expected_at_zero(A0, A1, distributed):
+    """The margin-0 result by the documented rules: M0 = A0 + A1 (retarded) / A0 (distributed), its spectral
+    abscissa against tol = 1e-9 max(1, ||A0|| + ||A1||) (retarded) / 1e-9 max(1, ||A0||) (distributed)."""
+    M0 = A0 if distributed else A0 + A1
+    a = float(np.max(np.linalg.eigvals(M0).real))
+    tol = _tol_every(A0, A1, 0.0, distributed)
+    return M0, a, tol, ("A0" if distributed else "A0 + A1")
+
+
+@pytest.mark.parametrize("A0, A1, distributed, every", [
+    (np.array([[0.5]]), np.array([[0.0]]), False, False),
+    (np.array([[0.5]]), np.array([[-3.0]]), True, False),
+    (np.diag([1.0, 0.0]), np.zeros((2, 2)), False, True),
+])
+def test_unstable_at_zero_result(A0, A1, distributed, every):
+    _, a, tol, what = _expected_at_zero(A0, A1, distributed)
+    assert a > tol
+    m = delay_margin(A0, A1, distributed=distributed)
+    assert (m.tau, m.stable_at_zero, m.delay_independent, m.crossings, m.method) == \
+        (0.0, False, False, (), "unstable-at-zero")
+    assert math.isnan(m.omega) and m.verified_below is None and m.verified_above is None
+    assert m.distributed is distributed and m.zero_root_for_every_tau is every
+    assert m.message == (f"unstable at tau = 0 (rightmost eigenvalue real part {a:.6g} > 0 of {what}, axis tolerance "
+                         f"{tol:.3g}); delay margin reported as 0" + (_EVERY if every else ""))
+
+
+@pytest.mark.parametrize("A0, A1, distributed, every", [
+    (np.array([[0.0, 1.0], [-1.0, 0.0]]), np.zeros((2, 2)), False, False),                   # abscissa 0, not singular
+    (np.array([[-1e-9, 0.4], [-0.4, -1e-9]]), np.zeros((2, 2)), False, False),                # abscissa = -tol exactly
+    (np.array([[1e-9]]), np.array([[0.0]]), False, True),                                    # abscissa = +tol exactly
+    (np.array([[-1.5e-9, 1.0], [-1.0, -1.5e-9]]), np.array([[0.0, 1.0], [-1.0, 0.0]]), False, False),  # tol of both
+    (np.array([[-1e-3, 1e4], [0.0, -1e-3]]), np.array([[0.0, 0.0], [0.0, 0.0]]), True, True),  # singular, abscissa < 0
+    (np.array([[-1.0]]), np.array([[1.0]]), False, True),
+])
+def test_marginal_at_zero_result(A0, A1, distributed, every):
+    M0, a, tol, what = _expected_at_zero(A0, A1, distributed)
+    singular = bool(np.linalg.svd(M0, compute_uv=False)[-1] <= tol)
+    assert -tol <= a <= tol or singular
+    m = delay_margin(A0, A1, distributed=distributed)
+    assert (m.tau, m.stable_at_zero, m.delay_independent, m.crossings, m.method) == \
+        (0.0, False, False, (), "marginal-at-zero")
+    assert math.isnan(m.omega) and m.verified_below is None and m.verified_above is None
+    assert m.distributed is distributed and m.zero_root_for_every_tau is every
+    assert m.message == (f"marginal at tau = 0 (rightmost eigenvalue real part {a:.6g} of {what} within the axis "
+                         f"tolerance {tol:.3g}, or {what} singular): not asymptotically stable, delay margin reported "
+                         "as 0" + (_EVERY if every else ""))
+
+
+def test_a_distributed_system_whose_retarded_sum_is_singular():
+    """x' = -x + int_{-tau}^0 x: A0 + A1 = 0, but distributed Delta(0) = -(A0 + tau A1) = 1 - tau is singular only
+    at tau = 1 (the real root through s = 0 there): stable at 0, margin 1, not 'every delay'."""
+    m = delay_margin([[-1.0]], [[1.0]], distributed=True)
+    assert m.stable_at_zero and m.zero_root_for_every_tau is False
+    assert m.tau == pytest.approx(1.0, rel=1e-12) and m.omega == 0.0
+
+
+def test_a_distributed_abscissa_uses_the_tolerance_of_a0_alone():
+    """Distributed, at tau = 0 the system is x' = A0 x: abscissa -1.5e-9 < -1e-9 max(1, ||A0||) = -1e-9, so it is
+    stable there (the retarded tolerance with ||A1|| = 1 would call it marginal)."""
+    A0 = np.array([[-1.5e-9, 1.0], [-1.0, -1.5e-9]])
+    m = delay_margin(A0, -np.eye(2), distributed=True, verify=False)
+    assert m.stable_at_zero and m.method == "frequency-sweep"
+
+
+def test_the_general_method_sweeps_a_scalar():
+    """method='general' is the reference path: every factor swept, none in closed form."""
+    tau, w = _scalar_margin(-1.0, -2.0)
+    m = delay_margin([[-1.0]], [[-2.0]], method="general")
+    assert m.paths == ("sweep",)
+    assert m.tau == pytest.approx(tau, rel=1e-10) and m.omega == pytest.approx(w, rel=1e-10)
