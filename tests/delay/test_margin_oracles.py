@@ -363,6 +363,7 @@ def test_unstable_at_zero_result(A0, A1, distributed, every):
     (np.array([[1e-9]]), np.array([[0.0]]), False, True),                                    # abscissa = +tol exactly
     (np.array([[-1.5e-9, 1.0], [-1.0, -1.5e-9]]), np.array([[0.0, 1.0], [-1.0, 0.0]]), False, False),  # tol of both
     (np.array([[-1e-3, 1e4], [0.0, -1e-3]]), np.array([[0.0, 0.0], [0.0, 0.0]]), True, True),  # singular, abscissa < 0
+    (np.array([[-1e-3, 1e4], [0.0, -1e-3]]), -np.eye(2), True, False),  # A0 singular, A0 + tau A1 not for tau > 0
     (np.array([[-1.0]]), np.array([[1.0]]), False, True),
 ])
 def test_marginal_at_zero_result(A0, A1, distributed, every):
