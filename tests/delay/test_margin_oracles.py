@@ -402,3 +402,31 @@ def test_the_general_method_sweeps_a_scalar():
     m = delay_margin([[-1.0]], [[-2.0]], method="general")
     assert m.paths == ("sweep",)
     assert m.tau == pytest.approx(tau, rel=1e-10) and m.omega == pytest.approx(w, rel=1e-10)
+
+
+@pytest.mark.parametrize("distributed", [False, True])
+def test_a_missed_crossing_is_recovered_by_the_scan(distributed, monkeypatch):
+    """The sweep's candidate replaced by a delay beyond the margin (as when a crossing is missed): the check just
+    below it sees the instability and the margin is recomputed by scanning the rightmost root, to the closed
+    form (retarded x' = -x - 2 x(t - tau); distributed x' = -x - 50 int x), verified on both sides."""
+    import uavgames.delay.margin as margin
+
+    if distributed:
+        a, b = 1.0, 50.0
+        w = math.sqrt(2 * b - a * a)
+        tau = (2 * math.pi - math.acos((a * a - b) / b)) / w
+        A0, A1 = [[-a]], [[-b]]
+    else:
+        tau, w = _scalar_margin(-1.0, -2.0)
+        A0, A1 = [[-1.0]], [[-2.0]]
+    real = margin._crossing_candidates
+
+    def wrong(*args, **kwargs):
+        cands, note, rng, paths = real(*args, **kwargs)
+        return [(2.5 * tau, 0.9 * w)], note, rng, paths
+
+    monkeypatch.setattr(margin, "_crossing_candidates", wrong)
+    m = margin.delay_margin(A0, A1, distributed=distributed)
+    assert m.method == "scan" and m.verified_below is True and m.verified_above is True
+    assert m.tau == pytest.approx(tau, rel=1e-9) and m.omega == pytest.approx(w, rel=1e-6)
+    assert m.crossings == ((2.5 * tau, 0.9 * w),) and m.stable_at_zero and not m.delay_independent
