@@ -430,3 +430,13 @@ def test_a_missed_crossing_is_recovered_by_the_scan(distributed, monkeypatch):
     assert m.method == "scan" and m.verified_below is True and m.verified_above is True
     assert m.tau == pytest.approx(tau, rel=1e-9) and m.omega == pytest.approx(w, rel=1e-6)
     assert m.crossings == ((2.5 * tau, 0.9 * w),) and m.stable_at_zero and not m.delay_independent
+
+
+@pytest.mark.parametrize("distributed", [False, True])
+def test_a_delay_independent_result_names_its_method(distributed):
+    """x' = -2 x + x(t - tau) (|b| < |a|) / x' = -x + 0 int x: no crossing at any delay."""
+    A0, A1 = ([[-1.0]], [[0.0]]) if distributed else ([[-2.0]], [[1.0]])
+    m = delay_margin(A0, A1, distributed=distributed)
+    assert (m.method, m.distributed, m.delay_independent, m.stable_at_zero) == \
+        ("frequency-sweep", distributed, True, True)
+    assert math.isinf(m.tau) and math.isnan(m.omega) and m.verified_below is None and m.verified_above is None
