@@ -423,13 +423,13 @@ def test_a_missed_crossing_is_recovered_by_the_scan(distributed, monkeypatch):
 
     def wrong(*args, **kwargs):
         cands, note, rng, paths = real(*args, **kwargs)
-        return [(2.5 * tau, 0.9 * w)], note, rng, paths
+        return [(2.5 * tau, 0.3 * tau)], note, rng, paths  # (a frequency below the delay: the scan uses the delay)
 
     monkeypatch.setattr(margin, "_crossing_candidates", wrong)
     m = margin.delay_margin(A0, A1, distributed=distributed)
     assert m.method == "scan" and m.verified_below is True and m.verified_above is True
     assert m.tau == pytest.approx(tau, rel=1e-9) and m.omega == pytest.approx(w, rel=1e-6)
-    assert m.crossings == ((2.5 * tau, 0.9 * w),) and m.stable_at_zero and not m.delay_independent
+    assert m.crossings == ((2.5 * tau, 0.3 * tau),) and m.stable_at_zero and not m.delay_independent
 
 
 @pytest.mark.parametrize("distributed", [False, True])
