@@ -247,3 +247,112 @@ def test_bad_arguments_are_named_first(call, name):
     with pytest.raises((ShapeError, NotFiniteError)) as e:
         call()
     assert str(e.value).startswith(name + " ")
+
+
+# --- the eigenvalue re-check term by term, on forced solver answers ------------------------------------
+
+def _force(monkeypatch, status, P, S):
+    monkeypatch.setattr(lmi, "_solve_lmi", lambda build, n: (status, P, S))
+
+
+_A1F = np.array([[-0.5, 0.1], [0.0, 0.5]])
+_RECHECK = [  # (A0, P, S): P's, S's and F's term binds, in that order (checked below)
+    (np.array([[-10.0, 0.3], [0.2, -12.0]]), np.diag([0.2, 3.0]), np.diag([2.0, 2.0])),
+    (np.array([[-10.0, 0.3], [0.2, -12.0]]), np.diag([3.0, 3.0]), np.diag([0.1, 2.0])),
+    (np.array([[-1.0, 0.3], [0.2, -2.0]]), np.diag([3.0, 3.0]), np.diag([6.0, 6.0])),
+]
+
+
+@pytest.mark.parametrize("A0, P, S", _RECHECK)
+def test_the_corrected_re_check_takes_the_smallest_of_its_three_terms(monkeypatch, A0, P, S):
+    _force(monkeypatch, "optimal", P, S)
+    r = lmi_corrected(A0, _A1F, 0.5)
+    assert r.min_margin == pytest.approx(_margin(P, S, _F(A0, _A1F, 0.5, P, S)), rel=1e-12)
+    assert r.P is P and r.S is S and r.status == "optimal"
+
+
+def test_the_re_check_terms_each_bind_in_one_case():
+    # the three cases above really exercise different terms (a check of the cases, not of lmi)
+    binding = []
+    for A0, P, S in _RECHECK:
+        terms = [np.linalg.eigvalsh(P).min(), np.linalg.eigvalsh(S).min(),
+                 -np.linalg.eigvalsh(_sym(_F(A0, _A1F, 0.5, P, S))).max()]
+        binding.append(int(np.argmin(terms)))
+    assert binding == [0, 1, 2]
+
+
+def test_a_zero_margin_is_not_verified(monkeypatch):
+    # tau = 0, P = diag(0, 1): P's eigenvalue 0 and P A0 + A0'P = diag(0, -4) give a margin of exactly 0,
+    # and strictness needs > 0
+    A0, A1 = np.array([[-1.0, 0.0], [0.0, -2.0]]), np.zeros((2, 2))
+    _force(monkeypatch, "optimal", np.diag([0.0, 1.0]), np.eye(2))
+    r = lmi_corrected(A0, A1, 0.0)
+    assert r.min_margin == 0.0 and r.verified is False and r.feasible is False
+
+
+@pytest.mark.parametrize("P, S", [(np.eye(1), None), (None, np.eye(1))])
+def test_a_half_answer_is_not_checked(monkeypatch, P, S):
+    _force(monkeypatch, "optimal", P, S)
+    r = lmi_corrected([[A_]], [[B_]], 1.0)
+    assert r.verified is False and r.feasible is False and r.min_margin is None
+    _force(monkeypatch, "optimal", P, S)
+    r = lmi_seed([[A_]])
+    assert r.verified is False and r.feasible is False and r.min_margin is None
+
+
+# F2's term is negative for every P, S > 0 (its (1,1) block beta S): P's, S's and F1's terms can only bind for a
+# P or S that is not positive definite, or an unstable J
+_SEED_RECHECK = [  # (P, S, J) with beta = 0.1: P's, S's, F1's term binds, in that order (checked below)
+    (np.diag([-5.0, 1.0]), np.eye(2), -0.01 * np.eye(2)),
+    (np.eye(2), np.diag([-5.0, 1.0]), -0.01 * np.eye(2)),
+    (np.eye(2), np.eye(2), np.diag([1.0, -1.0])),
+]
+
+
+def _seed_terms(P, S, J, beta=0.1):
+    F2 = np.block([[beta * S, P @ J], [J.T @ P, -beta * S]])
+    return [np.linalg.eigvalsh(P).min(), np.linalg.eigvalsh(S).min(), -np.linalg.eigvalsh(P @ J + J.T @ P).max(),
+            -np.linalg.eigvalsh(_sym(F2)).max()]
+
+
+@pytest.mark.parametrize("P, S, J", _SEED_RECHECK)
+def test_the_seed_re_check_takes_the_smallest_of_its_four_terms(monkeypatch, P, S, J):
+    _force(monkeypatch, "optimal", P, S)
+    r = lmi_seed(J, 0.1)
+    assert r.min_margin == pytest.approx(min(_seed_terms(P, S, J)), rel=1e-12)
+    assert r.P is P and r.S is S and r.status == "optimal" and r.feasible is False and r.verified is False
+    assert r.note.startswith("never feasible: the diagonal blocks beta S and -beta S")
+
+
+def test_the_seed_re_check_terms_each_bind_in_one_case():
+    assert [int(np.argmin(_seed_terms(P, S, J))) for P, S, J in _SEED_RECHECK] == [0, 1, 2]
+
+
+def test_the_seed_lmi_with_beta_zero_and_j_zero_has_margin_zero_not_feasible(monkeypatch):
+    # beta = 0, J = 0: every block of F1 and F2 is 0, so the margin is exactly 0: not strict
+    _force(monkeypatch, "optimal", np.eye(2), np.eye(2))
+    r = lmi_seed(np.zeros((2, 2)), 0.0)
+    assert r.min_margin == 0.0 and r.verified is False and r.feasible is False
+
+
+def test_the_solver_is_clarabel(monkeypatch):
+    # the module promises Clarabel (interior point; cvxpy's default here is the first-order SCS)
+    seen = []
+    real = cp.Problem.solve
+
+    def spy(self, *a, **kw):
+        seen.append(kw.get("solver"))
+        return real(self, *a, **kw)
+
+    monkeypatch.setattr(cp.Problem, "solve", spy)
+    lmi_corrected([[A_]], [[B_]], 0.5)
+    lmi_seed([[A_]])
+    assert seen == [cp.CLARABEL, cp.CLARABEL]
+
+
+def test_notes_and_names(monkeypatch):
+    r = lmi_corrected([[A_]], [[B_]], 0.5)
+    assert r.note.startswith("feasible => asymptotically stable for every delay in [0, tau]")
+    with pytest.raises(DelayError) as e:
+        lmi_corrected_tau_max([[A_]], [[B_]], -1.0)
+    assert str(e.value).startswith("tau_hi ")
