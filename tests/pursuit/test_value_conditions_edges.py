@@ -59,3 +59,18 @@ def test_a_relative_position_whose_square_underflows_has_a_zero_gradient():
     two = ExactValue.of(2.0, 1.0, [1.0, 3.0], [1.0, 1.0], [1.0, 0.6])
     g = two.gradient(np.array([1e-200, 1e-200]))
     assert np.all(np.abs(g) <= 1e-150)
+
+
+def test_two_failing_conditions_are_joined_in_one_message():
+    # lam_p = lam_e fails the speed condition, and lam_p / r_p = 1 <= lam_e / r_e = 2 fails axis 0
+    c = theorem2_conditions(1.0, 1.0, [1.0], [1.0], [0.5])
+    assert c.speed is False and c.holds is False and c.seed_holds is False
+    first, second = c.message.split("; axis 0: ")
+    assert first.startswith("Theorem 2 fails: lambda_p = 1 <= lambda_e = 1: the pursuer must be faster")
+    assert second.startswith("lambda_p/r_p = 1 <= lambda_e/r_e = 2")
+
+
+def test_the_value_keeps_its_conditions():
+    v = ExactValue.of(2.0, 1.0, [1.0, 1.0], [1.0, 1.0], [0.6, 1.0])
+    assert v.conditions.holds is True and v.conditions.seed_weights.tolist() == [False, True]
+    assert v.conditions.seed_holds is False and v.conditions.value_weights.tolist() == [True, True]
