@@ -28,7 +28,17 @@ def _close(a: str, b: str) -> bool:
     return math.isclose(x, y, rel_tol=1e-3, abs_tol=0.0)
 
 
+ITERATIONS = re.compile(r"\((\d+) it\.\)")
+
+
 def _same(before: str, after: str) -> bool:
+    # an iteration count of an iteration stopped by a threshold moves by one with the numpy/scipy build:
+    # F-16 Algorithm 2 at 1.05 GARE gamma* took 98 iterations with the build of 801de03 and takes 97 with
+    # numpy 2.4.6 / scipy 1.17.1 (801de03's own code, checked in a worktree): counts may differ by one
+    its_b, its_a = ITERATIONS.findall(before), ITERATIONS.findall(after)
+    if len(its_b) != len(its_a) or any(abs(int(a) - int(b)) > 1 for a, b in zip(its_a, its_b)):
+        return False
+    before, after = ITERATIONS.sub("(# it.)", before), ITERATIONS.sub("(# it.)", after)
     if NUMBER.sub("#", before) != NUMBER.sub("#", after):
         return False
     return all(_close(a, b) for a, b in zip(NUMBER.findall(before), NUMBER.findall(after)))
@@ -59,3 +69,6 @@ def test_the_comparison_can_fail():
     assert _same("margin 1.104 s, residual 3e-15", "margin 1.1041 s, residual 8e-16")
     assert not _same("margin 1.104 s", "margin 1.204 s")
     assert not _same("feasible: False", "feasible: True")
+    assert _same("alg2 converges (98 it.)", "alg2 converges (97 it.)")
+    assert not _same("alg2 converges (98 it.)", "alg2 converges (96 it.)")
+    assert not _same("alg2 converges (98 it.)", "alg2: ConvergenceError")
