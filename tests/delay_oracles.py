@@ -133,3 +133,21 @@ def assert_same_roots(got, want, rtol):
     r, c = linear_sum_assignment(C)
     assert len(r) == len(got)
     assert C[r, c].max() <= rtol, (got, want[c])
+
+
+class FakeSweep:
+    """A frequency sweep whose eigenvalues mu(w) are given by a function (r of them): hand-made sweeps
+    for delay.margin's crossing search."""
+
+    def __init__(self, f, r):
+        self.f, self.r = f, r
+
+    def eig(self, w):
+        return np.asarray(self.f(float(w)), dtype=complex)
+
+    def eig_many(self, ws):
+        return np.array([self.eig(w) for w in ws])
+
+
+#: the log-spaced frequency grid of those sweeps
+WS = np.geomspace(0.01, 100.0, 400)

@@ -14,6 +14,8 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
+from delay_oracles import WS
+from delay_oracles import FakeSweep as _FakeSweep
 from uavgames.delay import delay_margin
 from uavgames.delay.margin import MARGINAL_MODULUS, _polish_crossing, _scan_margin, _unit_crossings
 
@@ -93,20 +95,6 @@ def test_to_dict_of_delay_independent_and_every_tau_cases():
 
 
 # ----------------------------------------------------------------------------- hand-made sweeps
-class _FakeSweep:
-    """A sweep whose eigenvalues mu(w) are given by a function (r of them)."""
-
-    def __init__(self, f, r):
-        self.f, self.r = f, r
-
-    def eig(self, w):
-        return np.asarray(self.f(float(w)), dtype=complex)
-
-    def eig_many(self, ws):
-        return np.array([self.eig(w) for w in ws])
-
-
-WS = np.geomspace(0.01, 100.0, 400)
 
 
 @pytest.mark.parametrize("batched", [True, False])

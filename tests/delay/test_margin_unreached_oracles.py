@@ -15,24 +15,11 @@ import math
 import numpy as np
 import pytest
 
+from delay_oracles import WS
+from delay_oracles import FakeSweep as _FakeSweep
 from uavgames.delay import delay_margin
 from uavgames.delay.margin import _unit_crossings
 
-
-class _FakeSweep:
-    """A sweep whose eigenvalues mu(w) are given by a function (r of them)."""
-
-    def __init__(self, f, r):
-        self.f, self.r = f, r
-
-    def eig(self, w):
-        return np.asarray(self.f(float(w)), dtype=complex)
-
-    def eig_many(self, ws):
-        return np.array([self.eig(w) for w in ws])
-
-
-WS = np.geomspace(0.01, 100.0, 400)
 H = math.log(WS[1] / WS[0])  # the grid's step in ln w
 PH = 0.9  # the argument of every crossing eigenvalue (tau = PH / w)
 
