@@ -2,8 +2,8 @@
 
 A datagram is *accepted* when pymavlink parses it into one or more messages with valid CRCs and
 nothing left over; anything else (bad CRC, unknown message id, truncated, garbage, trailing bytes)
-is *rejected* and counted -- never raised.  Each datagram gets a fresh parser, so a bad datagram
-cannot corrupt the next one.  Counters live in :class:`LinkStats`.
+is *rejected* and counted -- never raised.  Each datagram is cut into frames by their headers and each
+frame decoded on its own, so a bad datagram cannot corrupt the next one.  Counters live in :class:`LinkStats`.
 """
 
 from __future__ import annotations
@@ -35,17 +35,47 @@ class LinkStats:
         return asdict(self)
 
 
-def parse_datagram(data: bytes) -> list | None:
-    """The MAVLink messages of one datagram, or None when it is rejected (see the module doc)."""
-    parser = mavlink.MAVLink(None)
-    parser.robust_parsing = True
+def _frames(data: bytes) -> list[bytearray] | None:
+    """``data`` cut into whole MAVLink frames with ids the dialect knows, back to back; None when it is not.
+
+    Framing by the headers' lengths rejects a hostile datagram at once, without pymavlink's
+    byte-by-byte robust parser (30-40 us a datagram, which a flood of 20,000 a second turns into most
+    of a core).  Every datagram pymavlink would accept is such a run of frames; each frame's CRC (and
+    signature) is then checked by pymavlink's own ``decode``.
+    """
+    out, i, n = [], 0, len(data)
+    while i < n:
+        magic = data[i]
+        if magic == mavlink.PROTOCOL_MARKER_V2 and n - i >= 12:
+            signed = data[i + 2] & mavlink.MAVLINK_IFLAG_SIGNED
+            size = 12 + data[i + 1] + (mavlink.MAVLINK_SIGNATURE_BLOCK_LEN if signed else 0)
+            msg_id = data[i + 7] | data[i + 8] << 8 | data[i + 9] << 16
+        elif magic == mavlink.PROTOCOL_MARKER_V1 and n - i >= 8:
+            size, msg_id = 8 + data[i + 1], data[i + 5]
+        else:
+            return None
+        if msg_id not in mavlink.mavlink_map or i + size > n:
+            return None
+        out.append(bytearray(data[i:i + size]))
+        i += size
+    return out or None
+
+
+def parse_datagram(data: bytes, parser=None) -> list | None:
+    """The MAVLink messages of one datagram, or None when it is rejected (see the module doc).
+
+    ``parser``: a ``mavlink.MAVLink`` to decode with (a socket keeps one: ``decode`` keeps no bytes
+    between calls, so one datagram cannot corrupt the next); a fresh one when None.
+    """
+    frames = _frames(data)
+    if frames is None:
+        return None
+    parser = mavlink.MAVLink(None) if parser is None else parser
     try:
-        msgs = parser.parse_buffer(bytes(data)) or []
+        msgs = [parser.decode(f) for f in frames]
     except Exception:  # noqa: BLE001 - pymavlink raises assorted errors on hostile input: reject, never crash
         return None
-    # an id the dialect does not know comes back as UNKNOWN_nn with its CRC unchecked: reject it too
-    if not msgs or any(m.get_type() == "BAD_DATA" or m.get_type().startswith("UNKNOWN_") for m in msgs) \
-            or parser.buf_len() != 0:
+    if any(m.get_type() == "BAD_DATA" or m.get_type().startswith("UNKNOWN_") for m in msgs):
         return None
     return msgs
 
@@ -62,6 +92,7 @@ class MavSocket:
         self.sock.bind(bind)
         self.sock.setblocking(False)
         self.mav = mavlink.MAVLink(None, srcSystem=system_id, srcComponent=component_id)
+        self._decoder = mavlink.MAVLink(None)
         self.stats = LinkStats()
 
     @property
@@ -92,7 +123,7 @@ class MavSocket:
                 break
             except OSError:  # e.g. ICMP port unreachable reported on a later recv (Linux): not a datagram
                 continue
-            msgs = parse_datagram(data)
+            msgs = parse_datagram(data, self._decoder)
             if msgs is None:
                 self.stats.rejected += 1
                 continue

@@ -70,13 +70,13 @@ from enum import IntEnum
 
 import numpy as np
 
-from uavgames.control.attitude import AttitudePID, AttitudeState, attitude_control, wrap_angle
+from uavgames.control.attitude import AttitudePID, wrap_angle
 from uavgames.flight.frames import euler_to_ned, quat_from_ned, quat_to_ned, vec_to_ned
 from uavgames.flight.link import MavSocket, mavlink
 from uavgames.models.layout import EULER, N_STATE, OMEGA, PHI, POS, PSI, THETA, VEL, VZ, Z
-from uavgames.models.quadrotor import QuadrotorParams, dynamics, rotor_wrench
+from uavgames.models.quadrotor import QuadrotorParams
 from uavgames.models.rotations import euler_to_quat, quat_to_euler
-from uavgames.sim.integrate import rk4_step
+from uavgames.sim.compiled import constants, inner_loop, rigid_body_rk4
 
 __all__ = [
     "DT",
@@ -156,6 +156,13 @@ class VirtualVehicle:
             raise ValueError(f"start must be 3 finite numbers X Y Z (z-up) with Z >= 0, got {start.tolist()}")
         self.params = QuadrotorParams() if mass is None else QuadrotorParams(mass=float(mass))
         self.pid = AttitudePID()
+        # the inner loop and the RK4 step run compiled (sim.compiled: the formulas of attitude_control,
+        # rotor_wrench and rk4_step(dynamics), checked against them in tests/flight/test_vehicle_compiled.py)
+        self._consts = constants(self.params)
+        self._gains = tuple(np.array(g, dtype=float) for g in (self.pid.P, self.pid.D, self.pid.I))
+        # load (or compile) both now: a first call in flight would stall the vehicle past the mocap failsafe
+        inner_loop(np.zeros(N_STATE), np.zeros(3), 0.0, np.zeros(6), True, *self._gains, DT, self._consts)
+        rigid_body_rk4(np.zeros(N_STATE), 0.0, np.zeros(3), DT, self._consts)
         self.thrust_max = THRUST_MAX_WEIGHTS * self.params.weight  #: [N] thrust of a set point's 1.0
         self.mocap_to = None
         if mocap_to is not None:
@@ -168,7 +175,7 @@ class VirtualVehicle:
         self.x[POS] = start
         self.ticks = 0
         self.on_ground = bool(start[2] == 0.0)
-        self.att = AttitudeState.zeros()
+        self._reset_attitude()
         self.rotor = np.zeros(4)
         self.mu = 0.0
         self.tau = np.zeros(3)
@@ -233,7 +240,8 @@ class VirtualVehicle:
             self._start_landing(Mode.FAILSAFE)
         if self.mode is Mode.DISARMED:
             self.rotor = np.zeros(4)
-            self.att = AttitudeState.zeros()
+            self._reset_attitude()
+            mu, tau = 0.0, np.zeros(3)  # rotor_wrench of stopped rotors
         else:
             if self.mode is Mode.OFFBOARD:
                 eta_d, thrust_n = self.sp_eta, self.sp_thrust * self.thrust_max
@@ -242,14 +250,14 @@ class VirtualVehicle:
                 thrust_n = p.mass * (p.g + LAND_GAIN * (-LAND_SPEED - x[VZ]))
                 thrust_n = min(max(thrust_n, 0.0), self.thrust_max)
             wdot_d = thrust_n / p.mass - p.g * math.cos(eta_d[0]) * math.cos(eta_d[1])  # (2.13)
-            self.rotor, self.att, _ = attitude_control(self.att, x[EULER], x[OMEGA], eta_d, np.float64(wdot_d),
-                                                       p, self.pid, DT)
-        mu, tau = rotor_wrench(p, self.rotor)
+            self.rotor, mu, tau = inner_loop(x, np.asarray(eta_d, dtype=float), wdot_d, self._att_mem,
+                                             self._att_first, *self._gains, DT, self._consts)  # attitude_control
+            self._att_first = False
         self.mu, self.tau = float(mu), tau
         if self.on_ground and self.mu - p.weight <= 0.0:
             self._hold_on_ground()
             return
-        new = rk4_step(lambda s: dynamics(s, mu, tau, p), x, DT)
+        new = rigid_body_rk4(x, self.mu, tau, DT, self._consts)  # rk4_step of dynamics
         if not np.all(np.isfinite(new)):  # cannot happen with finite inputs; never propagate NaN
             self.mode = Mode.DISARMED
             new = x.copy()
@@ -262,6 +270,11 @@ class VirtualVehicle:
         else:
             self.on_ground = False
 
+    def _reset_attitude(self) -> None:
+        """The inner loop's memory cleared (``AttitudeState.zeros()``): PID integrals and previous command."""
+        self._att_mem = np.zeros(6)
+        self._att_first = True
+
     def _hold_on_ground(self) -> None:
         x = self.x
         x[Z] = 0.0
@@ -269,7 +282,7 @@ class VirtualVehicle:
         x[PHI] = x[THETA] = 0.0
         x[OMEGA] = 0.0
         self.on_ground = True
-        self.att = AttitudeState.zeros()
+        self._reset_attitude()
         if self.mode in (Mode.LANDING, Mode.FAILSAFE):
             self.mode = Mode.DISARMED
             self.rotor = np.zeros(4)
@@ -306,7 +319,7 @@ class VirtualVehicle:
             elif p1 == 0.0:  # kill: rotors stop now, even airborne (param2 FORCE_DISARM not required)
                 self.mode = Mode.DISARMED
                 self.rotor = np.zeros(4)
-                self.att = AttitudeState.zeros()
+                self._reset_attitude()
             else:
                 return mavlink.MAV_RESULT_DENIED
             return _ACCEPTED
@@ -329,7 +342,7 @@ class VirtualVehicle:
             self.sp_eta = np.array([0.0, 0.0, self.x[PSI]])
             self.sp_thrust = 0.0
         self.mode = Mode.OFFBOARD
-        self.att = AttitudeState.zeros()
+        self._reset_attitude()
 
     def _set_point(self, msg) -> None:
         self.sp_rx += 1

@@ -15,8 +15,9 @@ import numpy as np
 from uavgames.control.inversion import MIN_FZ_FRACTION
 from uavgames.models.quadrotor import QuadrotorParams
 
-__all__ = ["constants", "wrap", "deriv", "axpy", "rk4_end", "still", "C_MASS", "C_G", "C_WEIGHT", "C_MIN_FZ", "C_K",
-           "C_LK", "C_D", "C_IX", "C_IY", "C_IZ", "C_OMEGA_H", "C_OMEGA_MAX", "C_HOVER_DEN"]
+__all__ = ["constants", "wrap", "deriv", "axpy", "rk4_end", "still", "attitude_rotors", "wrench", "inner_loop",
+           "rigid_body_rk4", "C_MASS", "C_G", "C_WEIGHT", "C_MIN_FZ", "C_K", "C_LK", "C_D", "C_IX", "C_IY", "C_IZ",
+           "C_OMEGA_H", "C_OMEGA_MAX", "C_HOVER_DEN"]
 
 # indices into the constants vector handed to the kernel
 C_MASS, C_G, C_WEIGHT, C_MIN_FZ, C_K, C_LK, C_D, C_IX, C_IY, C_IZ, C_OMEGA_H, C_OMEGA_MAX, C_HOVER_DEN = range(13)
@@ -98,3 +99,78 @@ def rk4_end(x, h6, k1, k2, k3, k4):
 def still(k):
     """A slope with the attitude and body-rate entries zeroed (the ideal inner loop's ``_ideal_dynamics``)."""
     return (k[0], k[1], k[2], k[3], k[4], k[5], 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+
+
+
+@numba.njit(cache=True, fastmath=False, inline="always")
+def attitude_rotors(phi_d, theta_d, psi_d, wdot, phi, theta, psi, p, q, r, mem, first, P, D, Ig, Tc, c):
+    """One sample of ``attitude.attitude_control`` (2.14)-(2.18): the four clipped rotor speeds.
+
+    ``mem`` (6: PID integrals, previous commanded angles) is updated in place; ``first``: no previous
+    command (zero Euler-rate differences)."""
+    if first:
+        e0 = e1 = e2 = 0.0
+    else:  # (2.14): Euler-rate backward differences, wrapped yaw difference
+        e0 = (phi_d - mem[3]) / Tc
+        e1 = (theta_d - mem[4]) / Tc
+        e2 = wrap(psi_d - mem[5]) / Tc
+    sfd, cfd, std, ctd = math.sin(phi_d), math.cos(phi_d), math.sin(theta_d), math.cos(theta_d)
+    rd0 = e0 - std * e2
+    rd1 = cfd * e1 + ctd * sfd * e2
+    rd2 = -sfd * e1 + ctd * cfd * e2
+    err0 = phi_d - phi
+    err1 = theta_d - theta
+    err2 = wrap(psi_d - psi)
+    # PID (2.15), integral used before its update
+    d0 = P[0] * err0 + D[0] * (rd0 - p) + Ig[0] * mem[0]
+    d1 = P[1] * err1 + D[1] * (rd1 - q) + Ig[1] * mem[1]
+    d2 = P[2] * err2 + D[2] * (rd2 - r) + Ig[2] * mem[2]
+    base = c[C_OMEGA_H] + c[C_MASS] * wdot / c[C_HOVER_DEN]  # (2.17)-(2.18)
+    omax = c[C_OMEGA_MAX]
+    w1 = min(max(base - d1 + d2, 0.0), omax)  # MIXER (2.16), clipped to [0, omega_max]
+    w2 = min(max(base - d0 - d2, 0.0), omax)
+    w3 = min(max(base + d1 + d2, 0.0), omax)
+    w4 = min(max(base + d0 - d2, 0.0), omax)
+    mem[0] = mem[0] + Tc * err0
+    mem[1] = mem[1] + Tc * err1
+    mem[2] = mem[2] + Tc * err2
+    mem[3], mem[4], mem[5] = phi_d, theta_d, psi_d
+    return w1, w2, w3, w4
+
+
+@numba.njit(cache=True, fastmath=False, inline="always")
+def wrench(w1, w2, w3, w4, c):
+    """``quadrotor.rotor_wrench`` (2.19)-(2.20): thrust and the three body torques."""
+    s1, s2, s3, s4 = w1 * w1, w2 * w2, w3 * w3, w4 * w4
+    return c[C_K] * (s1 + s2 + s3 + s4), c[C_LK] * (s4 - s2), c[C_LK] * (s3 - s1), c[C_D] * (s1 + s3 - s2 - s4)
+
+
+@numba.njit(cache=True, fastmath=False)
+def inner_loop(x, eta_d, wdot, mem, first, P, D, Ig, Tc, c):
+    """:func:`attitude_rotors` then :func:`wrench` for the 12-array state ``x`` and the commanded angles
+    ``eta_d``; returns (rotor speeds (4,), thrust, torques (3,)).  ``mem`` is updated in place."""
+    w1, w2, w3, w4 = attitude_rotors(eta_d[0], eta_d[1], eta_d[2], wdot, x[6], x[7], x[8], x[9], x[10], x[11],
+                                     mem, first, P, D, Ig, Tc, c)
+    mu, t0, t1, t2 = wrench(w1, w2, w3, w4, c)
+    rotor, tau = np.empty(4), np.empty(3)
+    rotor[0], rotor[1], rotor[2], rotor[3] = w1, w2, w3, w4
+    tau[0], tau[1], tau[2] = t0, t1, t2
+    return rotor, mu, tau
+
+
+@numba.njit(cache=True, fastmath=False)
+def rigid_body_rk4(x, mu, tau, dt, c):
+    """One ``integrate.rk4_step`` of ``dynamics`` from the 12-array ``x`` with ``mu`` and the 3-array ``tau``
+    held; a new 12-array (the virtual vehicle's physics step, :mod:`uavgames.flight.vehicle`)."""
+    t0, t1, t2 = tau[0], tau[1], tau[2]
+    h, h6 = 0.5 * dt, dt / 6.0
+    xs = (x[0], x[1], x[2], x[3], x[4], x[5], x[6], x[7], x[8], x[9], x[10], x[11])
+    q1 = deriv(xs, mu, t0, t1, t2, c)
+    q2 = deriv(axpy(xs, h, q1), mu, t0, t1, t2, c)
+    q3 = deriv(axpy(xs, h, q2), mu, t0, t1, t2, c)
+    q4 = deriv(axpy(xs, dt, q3), mu, t0, t1, t2, c)
+    xs = rk4_end(xs, h6, q1, q2, q3, q4)
+    out = np.empty(12)
+    for j in range(12):
+        out[j] = xs[j]
+    return out

@@ -31,8 +31,8 @@ import math
 
 import numba
 
-from uavgames.sim.compiled import (C_D, C_G, C_HOVER_DEN, C_K, C_LK, C_MASS, C_MIN_FZ, C_OMEGA_H, C_OMEGA_MAX,
-                                   C_WEIGHT, axpy, deriv, rk4_end, still, wrap)
+from uavgames.sim.compiled import (C_G, C_K, C_MASS, C_MIN_FZ, C_WEIGHT, attitude_rotors, axpy, deriv, rk4_end,
+                                   still, wrench)
 
 __all__ = ["MET_SUM_SQ", "MET_MAX", "MET_LAST", "MET_TILT", "MET_THRUST", "MET_WINDOW", "MET_MARK", "MET_COUNT",
            "N_MET", "FAIL_FORCE", "FAIL_INFEASIBLE", "FAIL_COMMAND", "FAIL_STATE", "REFERENCE", "FOLLOWER", "LEADER",
@@ -67,7 +67,7 @@ def _net_steps(k0, k1, n, x, mem, kind, col, off, accm, kp, kd, group, lead_slot
     depth = hist.shape[0]
     h = 0.5 * dt
     h6 = dt / 6.0
-    mass, omax = c[C_MASS], c[C_OMEGA_MAX]
+    mass = c[C_MASS]
     for k in range(k0, k1):
         t = k * Tc
         last = k // every  # newest packet sent
@@ -173,38 +173,10 @@ def _net_steps(k0, k1, n, x, mem, kind, col, off, accm, kp, kd, group, lead_slot
                 mu, t0, t1, t2 = mu_d, 0.0, 0.0, 0.0
                 w1 = w2 = w3 = w4 = math.sqrt(mu_d / (4.0 * c[C_K]))
             else:
-                # attitude loop (2.14): Euler-rate backward differences, wrapped yaw difference
-                if k > 0:
-                    e0 = (phi_d - mem[i, 3]) / Tc
-                    e1 = (theta_d - mem[i, 4]) / Tc
-                    e2 = wrap(psi - mem[i, 5]) / Tc
-                else:
-                    e0 = e1 = e2 = 0.0
-                sfd, cfd, std, ctd = math.sin(phi_d), math.cos(phi_d), math.sin(theta_d), math.cos(theta_d)
-                rd0 = e0 - std * e2
-                rd1 = cfd * e1 + ctd * sfd * e2
-                rd2 = -sfd * e1 + ctd * cfd * e2
-                err0 = phi_d - x[i, 6]
-                err1 = theta_d - x[i, 7]
-                err2 = wrap(psi - x[i, 8])
-                # PID (2.15), integral used before its update
-                d0 = P[0] * err0 + D[0] * (rd0 - x[i, 9]) + Ig[0] * mem[i, 0]
-                d1 = P[1] * err1 + D[1] * (rd1 - x[i, 10]) + Ig[1] * mem[i, 1]
-                d2 = P[2] * err2 + D[2] * (rd2 - x[i, 11]) + Ig[2] * mem[i, 2]
-                base = c[C_OMEGA_H] + mass * wdot / c[C_HOVER_DEN]  # (2.17)-(2.18)
-                w1 = min(max(base - d1 + d2, 0.0), omax)  # MIXER (2.16), clipped to [0, omega_max]
-                w2 = min(max(base - d0 - d2, 0.0), omax)
-                w3 = min(max(base + d1 + d2, 0.0), omax)
-                w4 = min(max(base + d0 - d2, 0.0), omax)
-                mem[i, 0] = mem[i, 0] + Tc * err0
-                mem[i, 1] = mem[i, 1] + Tc * err1
-                mem[i, 2] = mem[i, 2] + Tc * err2
-                mem[i, 3], mem[i, 4], mem[i, 5] = phi_d, theta_d, psi
-                s1, s2, s3, s4 = w1 * w1, w2 * w2, w3 * w3, w4 * w4  # rotor wrench (2.19)-(2.20)
-                mu = c[C_K] * (s1 + s2 + s3 + s4)
-                t0 = c[C_LK] * (s4 - s2)
-                t1 = c[C_LK] * (s3 - s1)
-                t2 = c[C_D] * (s1 + s3 - s2 - s4)
+                # attitude loop (2.14)-(2.18) with the node's PID memory, then the rotor wrench (2.19)-(2.20)
+                w1, w2, w3, w4 = attitude_rotors(phi_d, theta_d, psi, wdot, x[i, 6], x[i, 7], x[i, 8], x[i, 9],
+                                                 x[i, 10], x[i, 11], mem[i], k == 0, P, D, Ig, Tc, c)
+                mu, t0, t1, t2 = wrench(w1, w2, w3, w4, c)
             if store:
                 o_euler[row, i, 0], o_euler[row, i, 1], o_euler[row, i, 2] = phi_d, theta_d, psi
                 o_thrust[row, i] = mu
