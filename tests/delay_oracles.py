@@ -7,11 +7,15 @@
 * :func:`growth_rate` - slope of ``log max ||x||`` over consecutive windows.
 * :func:`newton_multistart` - Newton on a scalar characteristic function from
   a grid of starting points.
+* :func:`with_spectrum` - a dense real matrix with a chosen spectrum;
+  :func:`factorisation_error` - how far ``det(s I - A0 - c A1)`` is from the
+  product of a split's parts (numpy's determinants at given complex points).
 """
 
 from __future__ import annotations
 
 import numpy as np
+import scipy.linalg as sla
 
 
 def simulate_retarded(A0, A1, tau, x0, t_final, steps_per_delay=60):
@@ -151,3 +155,33 @@ class FakeSweep:
 
 #: the log-spaced frequency grid of those sweeps
 WS = np.geomspace(0.01, 100.0, 400)
+
+
+def with_spectrum(eigs, seed):
+    """A dense real matrix V D V^-1 with the given real / complex (one of each conjugate pair) eigenvalues."""
+    blocks = [np.array([[e.real, e.imag], [-e.imag, e.real]]) if isinstance(e, complex) else np.array([[e]])
+              for e in eigs]
+    D = sla.block_diag(*blocks)
+    V = np.random.default_rng(seed).standard_normal(D.shape) + 2 * np.eye(D.shape[0])
+    return V @ D @ np.linalg.inv(V)
+
+
+def factorisation_error(A0, A1, parts, points):
+    """``(pair, full)``: the largest relative error, over ``points`` ``(s, c)``, of each ``'pair'`` part's
+    ``det(s I - T0 - c T1)`` against its closed form ``prod_i (s - lam_i - c mu_i)``, and of the full
+    ``det(s I - A0 - c A1)`` against ``prod_parts det(...)^copies``.  The parts must cover ``A0``'s size."""
+    n = A0.shape[0]
+    assert sum(p.copies * p.A0.shape[0] for p in parts) == n
+    pair = full_err = 0.0
+    for s, c in points:
+        full = np.linalg.det(s * np.eye(n) - A0 - c * A1)
+        prod = 1.0 + 0j
+        for p in parts:
+            k = p.A0.shape[0]
+            d = np.linalg.det(s * np.eye(k) - p.A0 - c * p.A1)
+            if p.kind == "pair":
+                assert p.lam.shape == p.mu.shape == (k,)
+                pair = max(pair, abs(d - np.prod(s - p.lam - c * p.mu)) / max(1.0, abs(d)))
+            prod *= d ** p.copies
+        full_err = max(full_err, abs(full - prod) / max(1.0, abs(full)))
+    return pair, full_err

@@ -78,7 +78,9 @@ def test_unstable_beats_marginal():
     f'(0) = -1 < 0, f -> inf), so unstable, not marginal."""
     st = stability_at([[1.0]], [[-1.0]], 2.0)
     assert st.zero_is_root and st.verdict is Stability.UNSTABLE
-    f = lambda s: s - 1.0 + math.exp(-2.0 * s)
+    def f(s):
+        return s - 1.0 + math.exp(-2.0 * s)
+
     lo, hi = 0.1, 2.0
     for _ in range(60):
         mid = 0.5 * (lo + hi)

@@ -328,6 +328,15 @@ def _expected_at_zero(A0, A1, distributed):
     return M0, a, tol, ("A0" if distributed else "A0 + A1")
 
 
+def _margin_reported_zero(A0, A1, distributed, every, method):
+    """delay_margin's result when it reports 0 without a sweep: no crossing, no frequency, no verification."""
+    m = delay_margin(A0, A1, distributed=distributed)
+    assert (m.tau, m.stable_at_zero, m.delay_independent, m.crossings, m.method) == (0.0, False, False, (), method)
+    assert math.isnan(m.omega) and m.verified_below is None and m.verified_above is None
+    assert m.distributed is distributed and m.zero_root_for_every_tau is every
+    return m
+
+
 @pytest.mark.parametrize("A0, A1, distributed, every", [
     (np.array([[0.5]]), np.array([[0.0]]), False, False),
     (np.array([[0.5]]), np.array([[-3.0]]), True, False),
@@ -336,11 +345,7 @@ def _expected_at_zero(A0, A1, distributed):
 def test_unstable_at_zero_result(A0, A1, distributed, every):
     _, a, tol, what = _expected_at_zero(A0, A1, distributed)
     assert a > tol
-    m = delay_margin(A0, A1, distributed=distributed)
-    assert (m.tau, m.stable_at_zero, m.delay_independent, m.crossings, m.method) == \
-        (0.0, False, False, (), "unstable-at-zero")
-    assert math.isnan(m.omega) and m.verified_below is None and m.verified_above is None
-    assert m.distributed is distributed and m.zero_root_for_every_tau is every
+    m = _margin_reported_zero(A0, A1, distributed, every, "unstable-at-zero")
     assert m.message == (f"unstable at tau = 0 (rightmost eigenvalue real part {a:.6g} > 0 of {what}, axis tolerance "
                          f"{tol:.3g}); delay margin reported as 0" + (_EVERY if every else ""))
 
@@ -358,11 +363,7 @@ def test_marginal_at_zero_result(A0, A1, distributed, every):
     M0, a, tol, what = _expected_at_zero(A0, A1, distributed)
     singular = bool(np.linalg.svd(M0, compute_uv=False)[-1] <= tol)
     assert -tol <= a <= tol or singular
-    m = delay_margin(A0, A1, distributed=distributed)
-    assert (m.tau, m.stable_at_zero, m.delay_independent, m.crossings, m.method) == \
-        (0.0, False, False, (), "marginal-at-zero")
-    assert math.isnan(m.omega) and m.verified_below is None and m.verified_above is None
-    assert m.distributed is distributed and m.zero_root_for_every_tau is every
+    m = _margin_reported_zero(A0, A1, distributed, every, "marginal-at-zero")
     assert m.message == (f"marginal at tau = 0 (rightmost eigenvalue real part {a:.6g} of {what} within the axis "
                          f"tolerance {tol:.3g}, or {what} singular): not asymptotically stable, delay margin reported "
                          "as 0" + (_EVERY if every else ""))

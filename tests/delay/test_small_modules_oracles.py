@@ -18,6 +18,7 @@ import math
 import numpy as np
 import pytest
 from numpy.polynomial import polynomial as P
+import scipy.linalg as sla
 from scipy.integrate import quad
 
 from uavgames.delay._cheb import cheb, clencurt, dphi1, phi1
@@ -216,13 +217,7 @@ def test_sorted_desc_by_real_part_then_imaginary_part():
 
 
 def _perm_block_diag(blocks, perm):
-    n = sum(b.shape[0] for b in blocks)
-    A = np.zeros((n, n))
-    i = 0
-    for b in blocks:
-        k = b.shape[0]
-        A[i:i + k, i:i + k] = b
-        i += k
+    A = sla.block_diag(*blocks)
     return A[np.ix_(perm, perm)], perm
 
 

@@ -17,7 +17,9 @@ import math
 
 import numpy as np
 import pytest
+import scipy.linalg as sla
 import scipy.sparse.linalg
+from delay_oracles import factorisation_error, with_spectrum
 
 import uavgames.delay._structure as S
 from uavgames.delay._structure import (
@@ -39,44 +41,12 @@ RNG_POINTS = [(0.3 + 0.7j, 0.4 - 0.2j), (-1.1 + 0.2j, 1.3 + 0.5j), (2.0 - 1.5j, 
 
 
 def _check_factorisation(A0, A1, parts):
-    n = A0.shape[0]
-    assert sum(p.copies * p.A0.shape[0] for p in parts) == n
-    for s, c in RNG_POINTS:
-        full = np.linalg.det(s * np.eye(n) - A0 - c * A1)
-        prod = 1.0 + 0j
-        for p in parts:
-            k = p.A0.shape[0]
-            d = np.linalg.det(s * np.eye(k) - p.A0 - c * p.A1)
-            if p.kind == "pair":
-                assert p.lam.shape == p.mu.shape == (k,)
-                closed = np.prod(s - p.lam - c * p.mu)
-                assert abs(d - closed) <= 1e-10 * max(1.0, abs(d))
-            prod *= d ** p.copies
-        assert abs(full - prod) <= 1e-9 * max(1.0, abs(full))
-
-
-def _rand_with_spectrum(eigs, seed):
-    """A real dense matrix with the given (conjugate-closed) spectrum: V blockdiag V^-1."""
-    rng = np.random.default_rng(seed)
-    blocks = []
-    for e in eigs:
-        if isinstance(e, complex):
-            blocks.append(np.array([[e.real, e.imag], [-e.imag, e.real]]))
-        else:
-            blocks.append(np.array([[e]]))
-    n = sum(b.shape[0] for b in blocks)
-    D = np.zeros((n, n))
-    i = 0
-    for b in blocks:
-        k = b.shape[0]
-        D[i:i + k, i:i + k] = b
-        i += k
-    V = rng.standard_normal((n, n)) + 2 * np.eye(n)
-    return V @ D @ np.linalg.inv(V)
+    pair, full = factorisation_error(A0, A1, parts, RNG_POINTS)
+    assert pair <= 1e-10 and full <= 1e-9, (pair, full)
 
 
 def test_seed_form_splits_into_pairs_with_mu_alpha_plus_beta_lam():
-    A0 = _rand_with_spectrum([-1.0, complex(-0.5, 2.0), -3.0, complex(-0.2, 0.7)], seed=1)
+    A0 = with_spectrum([-1.0, complex(-0.5, 2.0), -3.0, complex(-0.2, 0.7)], seed=1)
     alpha, beta = 0.2, -0.3
     A1 = alpha * np.eye(6) + beta * A0
     parts = _parts(A0, A1)
@@ -92,7 +62,7 @@ def test_seed_form_splits_into_pairs_with_mu_alpha_plus_beta_lam():
 
 
 def test_a_polynomial_of_a0_is_a_commuting_pair_too():
-    A0 = _rand_with_spectrum([complex(-1.0, 1.5), -2.0, complex(-0.3, 4.0)], seed=2)
+    A0 = with_spectrum([complex(-1.0, 1.5), -2.0, complex(-0.3, 4.0)], seed=2)
     A1 = 0.1 * A0 @ A0 - 0.5 * A0
     parts = _parts(A0, A1)
     assert all(p.kind == "pair" for p in parts) and len(parts) == 3
@@ -102,7 +72,7 @@ def test_a_polynomial_of_a0_is_a_commuting_pair_too():
 
 
 def test_a_zero_delayed_matrix_gives_pairs_with_mu_zero():
-    A0 = _rand_with_spectrum([complex(-1.0, 1.0), -2.0], seed=3)
+    A0 = with_spectrum([complex(-1.0, 1.0), -2.0], seed=3)
     parts = _parts(A0, np.zeros((3, 3)))
     assert [p.kind for p in parts] == ["pair", "pair"]
     for p in parts:
@@ -111,7 +81,7 @@ def test_a_zero_delayed_matrix_gives_pairs_with_mu_zero():
 
 
 def test_a_non_commuting_delayed_matrix_is_one_general_block():
-    A0 = _rand_with_spectrum([complex(-1.0, 1.0), -2.0, -3.0], seed=4)
+    A0 = with_spectrum([complex(-1.0, 1.0), -2.0, -3.0], seed=4)
     A1 = np.random.default_rng(5).standard_normal((4, 4))
     parts = _parts(A0, A1)
     assert len(parts) == 1 and parts[0].kind == "general"
@@ -136,7 +106,7 @@ def test_a_defective_or_clustered_eigenvalue_is_merged_into_a_general_block():
     _check_factorisation(A0, A1, parts)
     # two real eigenvalues closer than CLUSTER_RTOL (1 + |lam|): one general block; farther apart: two pairs
     for gap, want in ((0.5 * CLUSTER_RTOL * 2.0, [("general", 2)]), (3.0 * CLUSTER_RTOL * 2.0, [("pair", 1)] * 2)):
-        A0 = _rand_with_spectrum([-1.0, -1.0 - gap], seed=7)
+        A0 = with_spectrum([-1.0, -1.0 - gap], seed=7)
         parts = _parts(A0, 0.3 * A0)
         assert sorted((p.kind, p.A0.shape[0]) for p in parts) == want
         _check_factorisation(A0, 0.3 * A0, parts)
@@ -244,7 +214,7 @@ def test_pair_of_2x2_blocks():
         assert _pair_of(ts, t1 + 3e-11 * np.linalg.norm(t1) * E) is None
     rng = np.random.default_rng(21)
     for _ in range(20):
-        big = 1e3 * _rand_with_spectrum([complex(rng.uniform(-2, 0), rng.uniform(0.5, 3))], int(rng.integers(1e6)))
+        big = 1e3 * with_spectrum([complex(rng.uniform(-2, 0), rng.uniform(0.5, 3))], int(rng.integers(1e6)))
         assert _pair_of(big, 0.25 * np.eye(2) - 0.7 * big) is not None
     # the cluster test of a 2 x 2 block: |Im lam| <= 1e-3 (1 + |lam|) (= 2e-3 at |lam| = 1)
     for im, is_pair in ((1e-3, False), (1.9e-3, False), (2.5e-3, True)):
@@ -272,14 +242,8 @@ def test_pair_of_2x2_blocks():
 
 
 def _blockdiag_perm(blocks, seed):
-    n = sum(b.shape[0] for b in blocks)
-    A = np.zeros((n, n))
-    i = 0
-    for b in blocks:
-        k = b.shape[0]
-        A[i:i + k, i:i + k] = b
-        i += k
-    p = np.random.default_rng(seed).permutation(n)
+    A = sla.block_diag(*blocks)
+    p = np.random.default_rng(seed).permutation(A.shape[0])
     return A[np.ix_(p, p)]
 
 

@@ -15,6 +15,7 @@ from __future__ import annotations
 import numpy as np
 import scipy.linalg as sla
 
+from delay_oracles import factorisation_error, with_spectrum
 from uavgames.delay._structure import _parts, _schur_split
 
 POINTS = [(0.3 + 0.7j, 0.4 - 0.2j), (-1.1 + 0.2j, 1.3 + 0.5j), (2.0 - 1.5j, -0.7 + 0.9j)]
@@ -22,30 +23,7 @@ POINTS = [(0.3 + 0.7j, 0.4 - 0.2j), (-1.1 + 0.2j, 1.3 + 0.5j), (2.0 - 1.5j, -0.7
 
 def _factorisation_error(A0, A1, parts):
     """Largest relative error of the det factorisation over POINTS (and of the closed form of each pair)."""
-    n = A0.shape[0]
-    assert sum(p.copies * p.A0.shape[0] for p in parts) == n
-    worst = 0.0
-    for s, c in POINTS:
-        full = np.linalg.det(s * np.eye(n) - A0 - c * A1)
-        prod = 1.0 + 0j
-        for p in parts:
-            k = p.A0.shape[0]
-            d = np.linalg.det(s * np.eye(k) - p.A0 - c * p.A1)
-            if p.kind == "pair":
-                closed = np.prod(s - p.lam - c * p.mu)
-                worst = max(worst, abs(d - closed) / max(1.0, abs(d)))
-            prod *= d ** p.copies
-        worst = max(worst, abs(full - prod) / max(1.0, abs(full)))
-    return worst
-
-
-def _with_spectrum(eigs, seed):
-    """A dense real matrix V D V^-1 with the given real / complex (one of each conjugate pair) eigenvalues."""
-    blocks = [np.array([[e.real, e.imag], [-e.imag, e.real]]) if isinstance(e, complex) else np.array([[e]])
-              for e in eigs]
-    D = sla.block_diag(*blocks)
-    V = np.random.default_rng(seed).standard_normal(D.shape) + 2 * np.eye(D.shape[0])
-    return V @ D @ np.linalg.inv(V)
+    return max(factorisation_error(A0, A1, parts, POINTS))
 
 
 def test_a_one_by_one_block_is_returned_as_itself_once():
@@ -74,7 +52,7 @@ def test_copies_of_identical_scalar_agents_multiply_through_the_split():
 def test_a_tiny_non_commuting_delayed_matrix_is_still_one_general_block():
     """The triangularity test is relative to ||A1||_F: a random A1 of norm 1e-13 (and 1e-200) is as
     non-commuting as one of norm 1 and is returned whole, not cut into the Schur blocks of A0."""
-    A0 = _with_spectrum([complex(-1.0, 1.0), -2.0, -3.0], seed=31)
+    A0 = with_spectrum([complex(-1.0, 1.0), -2.0, -3.0], seed=31)
     R = np.random.default_rng(32).standard_normal((4, 4))
     for scale in (1e-13, 1e-200):
         A1 = scale * R
@@ -103,7 +81,7 @@ def test_an_all_ones_delayed_matrix_is_not_treated_as_zero():
 def test_a_large_commuting_delayed_matrix_splits_into_pairs():
     """A1 = 1e6 (0.2 I + 0.3 A0) commutes with A0: pairs with mu = 1e6 (0.2 + 0.3 lam); the rounding of
     Q^T A1 Q (~1e-10 here) is far below 1e-11 ||A1||_F."""
-    A0 = _with_spectrum([-1.0, complex(-0.5, 2.0), -3.0], seed=33)
+    A0 = with_spectrum([-1.0, complex(-0.5, 2.0), -3.0], seed=33)
     for scale in (1e6, 1e-6):
         A1 = scale * (0.2 * np.eye(4) + 0.3 * A0)
         parts = _schur_split(A0, A1)
@@ -139,7 +117,7 @@ def test_interleaved_clusters_are_merged_into_one_general_block():
 def test_two_clustered_complex_pairs_are_one_general_block():
     """-1 +- 2j and -1 +- (2 + 1e-6)j, A1 = 0.5 A0 (commuting): one 4 x 4 general block, which is never handed to
     the 1 x 1 / 2 x 2 pair fit; its eigenvalues are those of A0 (scipy's eigvals)."""
-    A0 = _with_spectrum([complex(-1.0, 2.0), complex(-1.0, 2.0 + 1e-6)], seed=34)
+    A0 = with_spectrum([complex(-1.0, 2.0), complex(-1.0, 2.0 + 1e-6)], seed=34)
     A1 = 0.5 * A0
     parts = _schur_split(A0, A1)
     assert [(p.kind, p.A0.shape[0]) for p in parts] == [("general", 4)]
