@@ -20,6 +20,7 @@ from typer.testing import CliRunner
 
 from uavgames.cli import app
 from uavgames.containment.hull import hull_distance
+from uavgames.containment.run import run
 from uavgames.containment.simulate import SimSettings, hover_plant_matrices, simulate
 from uavgames.core.registry import load_scenario
 from uavgames.models.layout import N_STATE, PHI, THETA, VX, VY, VZ
@@ -118,6 +119,13 @@ def test_stop_flag_interrupts_with_what_ran_kept():
 TETRA = [[0, 0, 0.5], [3, 0, 0.5], [0, 3, 0.5], [1, 1, 3]]
 
 
+def _metrics(*sets):
+    """The run's metrics and exit reason without its log and figures (the CLI path, which writes them, is
+    ``_run``)."""
+    res = run(load_scenario("mlf-quadrotor", list(sets)))
+    return dict(res.metrics), res.exit_reason
+
+
 def _run(tmp_path, *sets):
     args = ["run", "mlf-quadrotor", "--json", "--out", str(tmp_path)]
     for s in sets:
@@ -131,11 +139,11 @@ SOLID = [f"leaders.positions={TETRA}", "graph.follower_adjacency=[[0,0,0,0],[0,0
          "graph.leader_pinning=[[1,2,1,1],[2,1,1,0.5],[0,0,0,0],[0,0,0,0]]", "gains.c=null", "plant.mass=0.5"]
 
 
-def test_followers_end_inside_a_solid_hull_with_thrust_m_g(tmp_path):
+def test_followers_end_inside_a_solid_hull_with_thrust_m_g():
     """Four leaders spanning a tetrahedron, two well-informed followers with unequal pinning weights
     (lambda = 5 and 4.5), a heavier vehicle, the local game's worst case (5.21): the Lemma-3 target
     is inside the hull and the thrust settles at the new m g."""
-    m = _run(tmp_path, *SOLID, "disturbance.form=game", "sim.t_final=60")
+    m, _ = _metrics(*SOLID, "disturbance.form=game", "sim.t_final=60")
     assert m["global_max_real_eig_worst_case"] < 0
     assert np.all(np.array(m["final_hull_distance_m"]) < 1e-9)  # inside: exactly zero up to the solver
     np.testing.assert_allclose(m["final_thrust_N"], 0.5 * 9.81, rtol=1e-4)
@@ -143,19 +151,18 @@ def test_followers_end_inside_a_solid_hull_with_thrust_m_g(tmp_path):
     assert m["max_abs_tilt_rad"] < np.pi / 6 + 0.05
 
 
-def test_seed_worst_case_form_destabilizes_a_strongly_pinned_follower(tmp_path):
+def test_seed_worst_case_form_destabilizes_a_strongly_pinned_follower():
     """w_i = -N_i xi_i is lambda_i times (5.21): with lambda_1 = 5 the loop has an unstable eigenvalue,
     and the simulation (which knows nothing of the certificate) diverges (seed-notes C7)."""
-    m = _run(tmp_path, *SOLID, "sim.dynamics=lti", "sim.t_final=30")
+    m, exit_reason = _metrics(*SOLID, "sim.dynamics=lti", "sim.t_final=30")
     assert m["global_max_real_eig_worst_case"] > 0 and m["global_max_real_eig"] < 0
-    res = json.loads((tmp_path / "mlf-quadrotor-summary.json").read_text())
-    assert res["exit_reason"] == "diverged"
+    assert exit_reason is ExitReason.DIVERGED
 
 
 @pytest.mark.parametrize("yaw", [0.0, 1.5])
-def test_followers_reach_the_seed_hull(tmp_path, yaw):
+def test_followers_reach_the_seed_hull(yaw):
     """Also at a heading far from the linearisation's psi = 0: the inputs are rotated into the heading."""
-    m = _run(tmp_path, "sim.t_final=60", f"sim.yaw={yaw}")
+    m, _ = _metrics("sim.t_final=60", f"sim.yaw={yaw}")
     d0, d1 = np.array(m["initial_hull_distance_m"]), np.array(m["final_hull_distance_m"])
     assert np.all(d1 < 1e-3 * d0.max())
     L = load_scenario("mlf-quadrotor").to_domain().leaders

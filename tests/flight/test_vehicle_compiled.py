@@ -30,7 +30,7 @@ def test_inner_loop_equals_attitude_control_and_rotor_wrench_sample_by_sample(se
     p = QuadrotorParams(mass=0.3 + rng.random())
     pid = AttitudePID(P=tuple(rng.uniform(1, 10, 3)), D=tuple(rng.uniform(1, 10, 3)), I=tuple(rng.uniform(0, 3, 3)))
     c, g = constants(p), _gains(pid)
-    state, mem, first = AttitudeState.zeros(), np.zeros(6), True
+    state, mem, first = AttitudeState.zeros(), np.zeros((1, 6)), True
     clipped = 0
     for k in range(400):
         x = rng.normal(size=12) * np.r_[np.ones(6), 0.4, 0.4, 3.0, 2.0, 2.0, 2.0]
@@ -39,13 +39,13 @@ def test_inner_loop_equals_attitude_control_and_rotor_wrench_sample_by_sample(se
         period = 0.002 if k % 3 else 0.01
         want_rotor, state, _ = attitude_control(state, x[6:9], x[9:12], eta_d, np.float64(wdot), p, pid, period)
         want_mu, want_tau = rotor_wrench(p, want_rotor)
-        rotor, mu, tau = inner_loop(x, eta_d, wdot, mem, first, *g, period, c)
+        rotor, mu, tau = (a[0] for a in inner_loop(x[None], eta_d[None], np.array([wdot]), mem, first, *g, period, c))
         first = False
         np.testing.assert_allclose(rotor, want_rotor, rtol=RTOL, atol=1e-9)
         np.testing.assert_allclose(mu, want_mu, rtol=RTOL)
         np.testing.assert_allclose(tau, want_tau, rtol=1e-10, atol=1e-12 * float(want_mu))
-        np.testing.assert_allclose(mem[:3], state.integral, rtol=RTOL, atol=1e-15)
-        np.testing.assert_array_equal(mem[3:], state.eta_des_prev)
+        np.testing.assert_allclose(mem[0, :3], state.integral, rtol=RTOL, atol=1e-15)
+        np.testing.assert_array_equal(mem[0, 3:], state.eta_des_prev)
         clipped += bool(np.any(want_rotor == 0.0) or np.any(want_rotor == p.omega_max))
     assert clipped > 20  # the clipping to [0, omega_max] was exercised
 
@@ -56,25 +56,36 @@ def test_the_first_sample_has_no_euler_rate_term():
     eta_d = np.array([0.2, -0.1, 3.0])
     want, _, rates = attitude_control(AttitudeState.zeros(), x[6:9], x[9:12], eta_d, np.float64(0.0), p, pid, 0.002)
     assert not rates.any()
-    rotor, _, _ = inner_loop(x, eta_d, 0.0, np.full(6, 7.0), True, *_gains(pid), 0.002, constants(p))
+    rotor, _, _ = inner_loop(x[None], eta_d[None], np.zeros(1), np.full((1, 6), 7.0), True, *_gains(pid), 0.002,
+                             constants(p))
     # with first=True the stale memory's previous command is not used (its integrals are: the caller resets)
-    mem = np.zeros(6)
-    rotor0, _, _ = inner_loop(x, eta_d, 0.0, mem, True, *_gains(pid), 0.002, constants(p))
-    np.testing.assert_allclose(rotor0, want, rtol=RTOL)
-    assert not np.allclose(rotor, want)  # the integrals 7.0 did act
-    np.testing.assert_array_equal(mem, [0.002 * 0.2, 0.002 * -0.1, 0.002 * 3.0, 0.2, -0.1, 3.0])
+    mem = np.zeros((1, 6))
+    rotor0, _, _ = inner_loop(x[None], eta_d[None], np.zeros(1), mem, True, *_gains(pid), 0.002, constants(p))
+    np.testing.assert_allclose(rotor0[0], want, rtol=RTOL)
+    assert not np.allclose(rotor[0], want)  # the integrals 7.0 did act
+    np.testing.assert_array_equal(mem[0], [0.002 * 0.2, 0.002 * -0.1, 0.002 * 3.0, 0.2, -0.1, 3.0])
 
 
-def test_rigid_body_rk4_equals_rk4_step_of_dynamics():
-    rng = np.random.default_rng(5)
+@pytest.mark.parametrize("n, ns, with_dw", [(1, 1, False), (4, 1, True), (3, 5, True)])
+def test_rigid_body_rk4_equals_rk4_step_of_dynamics(n, ns, with_dw):
+    """N vehicles, ``ns`` substeps, with and without the slope term ``dw`` (containment's disturbance)."""
+    rng = np.random.default_rng(5 + n)
     p = QuadrotorParams()
     c = constants(p)
-    for _ in range(300):
-        x = rng.normal(size=12)
-        mu, tau = float(p.weight * (1 + 0.5 * rng.normal())), rng.normal(size=3) * 0.02
+    for _ in range(100):
+        x = rng.normal(size=(n, 12))
+        mu, tau = p.weight * (1 + 0.5 * rng.normal(size=n)), rng.normal(size=(n, 3)) * 0.02
+        dw = rng.normal(size=(n, 6)) if with_dw else np.zeros((n, 6))
         dt = float(rng.choice([0.001, 0.002, 0.01]))
-        want = rk4_step(lambda s: dynamics(s, mu, tau, p), x, dt)
-        np.testing.assert_allclose(rigid_body_rk4(x, mu, tau, dt, c), want, rtol=RTOL, atol=1e-14)
+
+        def f(s):
+            dx = dynamics(s, mu, tau, p)
+            dx[:, :6] += dw
+            return dx
+        want = x
+        for _ in range(ns):
+            want = rk4_step(f, want, dt)
+        np.testing.assert_allclose(rigid_body_rk4(x, mu, tau, dw, dt, ns, c), want, rtol=RTOL, atol=1e-14)
 
 
 def test_a_vehicle_flight_equals_the_numpy_cascade_tick_by_tick():

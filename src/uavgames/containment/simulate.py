@@ -30,10 +30,11 @@ from numpy.typing import NDArray
 from uavgames.containment.certificate import worst_case_gains
 from uavgames.containment.game import ContainmentDesign
 from uavgames.containment.hull import containment_target, local_errors
-from uavgames.control.attitude import AttitudePID, AttitudeState, attitude_control
+from uavgames.control.attitude import AttitudePID
 from uavgames.core.arrays import readonly
-from uavgames.models.layout import EULER, N_STATE, OMEGA, PHI, PSI, THETA
-from uavgames.models.quadrotor import QuadrotorParams, dynamics, rotor_wrench
+from uavgames.models.layout import EULER, N_STATE, PHI, PSI, THETA
+from uavgames.models.quadrotor import QuadrotorParams
+from uavgames.sim.compiled import constants, inner_loop, rigid_body_rk4
 from uavgames.sim.guard import StopSignal
 from uavgames.sim.integrate import rk4_step, whole_multiple
 from uavgames.sim.result import ExitReason
@@ -121,7 +122,10 @@ def simulate(d: ContainmentDesign, leader_pos: FloatArray, follower_pos: FloatAr
     nonlinear = cfg.dynamics == "nonlinear"
     x = np.zeros((N, N_STATE if nonlinear else 6))
     x[:, :3] = follower_pos
-    att = AttitudeState.zeros((N,))
+    # the quadrotors' inner loop and RK4 run compiled (equal to attitude_control / rotor_wrench /
+    # rk4_step(dynamics): tests/flight/test_vehicle_compiled.py)
+    consts, gains = constants(params), tuple(np.array(v, dtype=float) for v in (pid.P, pid.D, pid.I))
+    att_mem = np.zeros((N, 6))
     ns, every, n = cfg.substeps, cfg.store_every, cfg.n_control
     K = n // every + 1
     buf = {k: np.zeros((K, N) + s) for k, s in (("state", (6,)), ("euler", (3,)), ("euler_des", (3,)), ("thrust", ()),
@@ -143,8 +147,7 @@ def simulate(d: ContainmentDesign, leader_pos: FloatArray, follower_pos: FloatAr
             phi_d = np.clip(u[:, 0] * sp + u[:, 1] * cp, -lim, lim)
             eta_d = np.column_stack([phi_d, theta_d, cfg.yaw + u[:, 2]])
             wdot_d = u[:, 3] / mass  # (2.18) then makes the thrust m g + u_mu
-            rotor, att, _ = attitude_control(att, x[:, EULER], x[:, OMEGA], eta_d, wdot_d, params, pid, cfg.control_dt)
-            mu, tau = rotor_wrench(params, rotor)
+            _, mu, tau = inner_loop(x, eta_d, wdot_d, att_mem, k == 0, *gains, cfg.control_dt, consts)
             euler = x[:, EULER]
         else:
             eta_d = np.column_stack([u[:, 1], u[:, 0], cfg.yaw + u[:, 2]])
@@ -165,19 +168,16 @@ def simulate(d: ContainmentDesign, leader_pos: FloatArray, follower_pos: FloatAr
             break
         dw = w @ p.D.T  # (N, 6) disturbance on position/velocity
 
-        if nonlinear:
-            def f(xx, mu=mu, tau=tau, dw=dw):
-                dx = dynamics(xx, mu, tau, params)
-                dx[:, :6] += dw
-                return dx
+        x_prev = x
+        if nonlinear:  # dynamics, with dw added to the slope's position and velocity entries
+            x = rigid_body_rk4(x, mu, tau, np.ascontiguousarray(dw), cfg.dt, ns, consts)
         else:
             du = u @ p.B.T + dw
 
             def f(xx, du=du):
                 return xx @ p.A.T + du
-        x_prev = x
-        for _ in range(ns):
-            x = rk4_step(f, x, cfg.dt)
+            for _ in range(ns):
+                x = rk4_step(f, x, cfg.dt)
         bad = ~np.all(np.isfinite(x), axis=1) | np.any(np.abs(x[:, :3]) > cfg.position_bound, axis=1)
         if nonlinear:
             bad |= np.any(np.abs(x[:, [PHI, THETA]]) >= np.pi / 2 - 1e-3, axis=1)

@@ -161,8 +161,10 @@ class VirtualVehicle:
         self._consts = constants(self.params)
         self._gains = tuple(np.array(g, dtype=float) for g in (self.pid.P, self.pid.D, self.pid.I))
         # load (or compile) both now: a first call in flight would stall the vehicle past the mocap failsafe
-        inner_loop(np.zeros(N_STATE), np.zeros(3), 0.0, np.zeros(6), True, *self._gains, DT, self._consts)
-        rigid_body_rk4(np.zeros(N_STATE), 0.0, np.zeros(3), DT, self._consts)
+        self._no_dw = np.zeros((1, 6))
+        inner_loop(np.zeros((1, N_STATE)), np.zeros((1, 3)), np.zeros(1), np.zeros((1, 6)), True, *self._gains, DT,
+                   self._consts)
+        rigid_body_rk4(np.zeros((1, N_STATE)), np.zeros(1), np.zeros((1, 3)), self._no_dw, DT, 1, self._consts)
         self.thrust_max = THRUST_MAX_WEIGHTS * self.params.weight  #: [N] thrust of a set point's 1.0
         self.mocap_to = None
         if mocap_to is not None:
@@ -250,14 +252,15 @@ class VirtualVehicle:
                 thrust_n = p.mass * (p.g + LAND_GAIN * (-LAND_SPEED - x[VZ]))
                 thrust_n = min(max(thrust_n, 0.0), self.thrust_max)
             wdot_d = thrust_n / p.mass - p.g * math.cos(eta_d[0]) * math.cos(eta_d[1])  # (2.13)
-            self.rotor, mu, tau = inner_loop(x, np.asarray(eta_d, dtype=float), wdot_d, self._att_mem,
-                                             self._att_first, *self._gains, DT, self._consts)  # attitude_control
+            rotor, mu, tau = inner_loop(x[None], np.asarray(eta_d, dtype=float)[None], np.array([wdot_d]),
+                                        self._att_mem, self._att_first, *self._gains, DT, self._consts)
+            self.rotor, mu, tau = rotor[0], mu[0], tau[0]  # attitude_control, rotor_wrench
             self._att_first = False
         self.mu, self.tau = float(mu), tau
         if self.on_ground and self.mu - p.weight <= 0.0:
             self._hold_on_ground()
             return
-        new = rigid_body_rk4(x, self.mu, tau, DT, self._consts)  # rk4_step of dynamics
+        new = rigid_body_rk4(x[None], np.array([self.mu]), tau[None], self._no_dw, DT, 1, self._consts)[0]  # rk4_step
         if not np.all(np.isfinite(new)):  # cannot happen with finite inputs; never propagate NaN
             self.mode = Mode.DISARMED
             new = x.copy()
@@ -272,7 +275,7 @@ class VirtualVehicle:
 
     def _reset_attitude(self) -> None:
         """The inner loop's memory cleared (``AttitudeState.zeros()``): PID integrals and previous command."""
-        self._att_mem = np.zeros(6)
+        self._att_mem = np.zeros((1, 6))
         self._att_first = True
 
     def _hold_on_ground(self) -> None:

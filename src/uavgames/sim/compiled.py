@@ -147,30 +147,44 @@ def wrench(w1, w2, w3, w4, c):
 
 @numba.njit(cache=True, fastmath=False)
 def inner_loop(x, eta_d, wdot, mem, first, P, D, Ig, Tc, c):
-    """:func:`attitude_rotors` then :func:`wrench` for the 12-array state ``x`` and the commanded angles
-    ``eta_d``; returns (rotor speeds (4,), thrust, torques (3,)).  ``mem`` is updated in place."""
-    w1, w2, w3, w4 = attitude_rotors(eta_d[0], eta_d[1], eta_d[2], wdot, x[6], x[7], x[8], x[9], x[10], x[11],
-                                     mem, first, P, D, Ig, Tc, c)
-    mu, t0, t1, t2 = wrench(w1, w2, w3, w4, c)
-    rotor, tau = np.empty(4), np.empty(3)
-    rotor[0], rotor[1], rotor[2], rotor[3] = w1, w2, w3, w4
-    tau[0], tau[1], tau[2] = t0, t1, t2
+    """:func:`attitude_rotors` then :func:`wrench` for each of N vehicles: states ``x`` (N, 12), commanded
+    angles ``eta_d`` (N, 3), ``wdot`` (N,); ``mem`` (N, 6) is updated in place.  Returns (rotor speeds
+    (N, 4), thrusts (N,), torques (N, 3)) -- ``attitude.attitude_control`` then ``quadrotor.rotor_wrench``."""
+    n = x.shape[0]
+    rotor, mu, tau = np.empty((n, 4)), np.empty(n), np.empty((n, 3))
+    for i in range(n):
+        w1, w2, w3, w4 = attitude_rotors(eta_d[i, 0], eta_d[i, 1], eta_d[i, 2], wdot[i], x[i, 6], x[i, 7], x[i, 8],
+                                         x[i, 9], x[i, 10], x[i, 11], mem[i], first, P, D, Ig, Tc, c)
+        mu[i], tau[i, 0], tau[i, 1], tau[i, 2] = wrench(w1, w2, w3, w4, c)
+        rotor[i, 0], rotor[i, 1], rotor[i, 2], rotor[i, 3] = w1, w2, w3, w4
     return rotor, mu, tau
 
 
+@numba.njit(cache=True, fastmath=False, inline="always")
+def _plus6(k, d, i):
+    """The slope ``k`` with row ``i`` of ``d`` (N, 6) added to its position and velocity entries."""
+    return (k[0] + d[i, 0], k[1] + d[i, 1], k[2] + d[i, 2], k[3] + d[i, 3], k[4] + d[i, 4], k[5] + d[i, 5],
+            k[6], k[7], k[8], k[9], k[10], k[11])
+
+
 @numba.njit(cache=True, fastmath=False)
-def rigid_body_rk4(x, mu, tau, dt, c):
-    """One ``integrate.rk4_step`` of ``dynamics`` from the 12-array ``x`` with ``mu`` and the 3-array ``tau``
-    held; a new 12-array (the virtual vehicle's physics step, :mod:`uavgames.flight.vehicle`)."""
-    t0, t1, t2 = tau[0], tau[1], tau[2]
+def rigid_body_rk4(x, mu, tau, dw, dt, ns, c):
+    """``ns`` steps of ``integrate.rk4_step`` of ``dynamics`` (plus ``dw`` (N, 6) added to the slope's position
+    and velocity entries) for N vehicles, ``x`` (N, 12), thrusts ``mu`` (N,) and torques ``tau`` (N, 3) held;
+    a new (N, 12) array.  (The virtual vehicle's physics step, :mod:`uavgames.flight.vehicle`, and the
+    containment game's quadrotors, :mod:`uavgames.containment.simulate`.)"""
     h, h6 = 0.5 * dt, dt / 6.0
-    xs = (x[0], x[1], x[2], x[3], x[4], x[5], x[6], x[7], x[8], x[9], x[10], x[11])
-    q1 = deriv(xs, mu, t0, t1, t2, c)
-    q2 = deriv(axpy(xs, h, q1), mu, t0, t1, t2, c)
-    q3 = deriv(axpy(xs, h, q2), mu, t0, t1, t2, c)
-    q4 = deriv(axpy(xs, dt, q3), mu, t0, t1, t2, c)
-    xs = rk4_end(xs, h6, q1, q2, q3, q4)
-    out = np.empty(12)
-    for j in range(12):
-        out[j] = xs[j]
+    out = np.empty_like(x)
+    for i in range(x.shape[0]):
+        m, t0, t1, t2 = mu[i], tau[i, 0], tau[i, 1], tau[i, 2]
+        xs = (x[i, 0], x[i, 1], x[i, 2], x[i, 3], x[i, 4], x[i, 5], x[i, 6], x[i, 7], x[i, 8], x[i, 9], x[i, 10],
+              x[i, 11])
+        for _ in range(ns):
+            q1 = _plus6(deriv(xs, m, t0, t1, t2, c), dw, i)
+            q2 = _plus6(deriv(axpy(xs, h, q1), m, t0, t1, t2, c), dw, i)
+            q3 = _plus6(deriv(axpy(xs, h, q2), m, t0, t1, t2, c), dw, i)
+            q4 = _plus6(deriv(axpy(xs, dt, q3), m, t0, t1, t2, c), dw, i)
+            xs = rk4_end(xs, h6, q1, q2, q3, q4)
+        for j in range(12):
+            out[i, j] = xs[j]
     return out
