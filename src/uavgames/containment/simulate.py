@@ -17,6 +17,7 @@ external ``w(t)`` can be added on every follower.
   ``+-tilt_limit``), ``psi_d = c_psi + u_psi``, thrust ``mu_d = m g + u_mu`` (the inner loop's
   (2.18) with ``w_d' = u_mu / m``, so the rotors give ``mu_d`` to first order at any tilt); the
   disturbance enters as the acceleration ``D w`` on the position/velocity states, as in (5.55).
+  The inner loop and the RK4 step run compiled (:mod:`uavgames.sim.compiled`, the same formulas).
 """
 
 from __future__ import annotations

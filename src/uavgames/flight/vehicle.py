@@ -5,7 +5,9 @@ with :class:`VirtualVehicle` (``step()`` advances one tick, ``run()`` paces tick
 
 Physics (sim time, tick ``DT`` = 2 ms): every tick the inner loop :func:`attitude_control` (seed
 (2.14)-(2.18), Table 1 gains, period ``DT``) gives rotor speeds, :func:`rotor_wrench` (2.19)-(2.20) the
-thrust and torques, and one RK4 step of :func:`dynamics` (2.1)-(2.6) the new state (z-up frame).
+thrust and torques, and one RK4 step of :func:`dynamics` (2.1)-(2.6) the new state (z-up frame); all three
+run compiled (:func:`uavgames.sim.compiled.inner_loop`, :func:`~uavgames.sim.compiled.rigid_body_rk4`: the same
+formulas, equal to the numpy functions to rounding).
 Ground at ``z = 0``: on the ground and with ``mu - m g <= 0`` the vehicle is held (``z = 0``, velocity 0,
 level, yaw kept, body rates 0, PID integrals reset); an airborne vehicle that reaches ``z <= 0`` is put
 down the same way.  It starts on the ground DISARMED (rotors stopped: zero thrust and torque).  A
