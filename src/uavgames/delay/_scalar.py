@@ -87,6 +87,10 @@ def pair_roots(lam: np.ndarray, mu: np.ndarray, tau: float, count: int) -> list[
     return list(r) + [z.conjugate() for z in r]
 
 
+#: relative size of ``|mu|^2 - (Re lam)^2`` below which it counts as 0 (a tangency, see pair_crossings)
+TANGENT_RTOL = 1e-12
+
+
 def pair_crossings(lam: np.ndarray, mu: np.ndarray) -> list[tuple[float, float]]:
     """First-branch crossings ``(tau, w)``, ``w > 0``, of every eigenvalue pair ``(lam_i, mu_i)``."""
     out = []
@@ -95,9 +99,11 @@ def pair_crossings(lam: np.ndarray, mu: np.ndarray) -> list[tuple[float, float]]
         if mc == 0:
             continue
         disc = abs(mc) ** 2 - lc.real ** 2
-        if disc < 0:
+        if disc < -TANGENT_RTOL * (abs(mc) ** 2 + lc.real ** 2):
             continue
-        r = math.sqrt(disc)
+        # |mu| = |Re lam| up to rounding (e.g. eigenvalues -1 +- 3j computed as -1.0000000000000002 +- 3j): the
+        # root touches the axis at w = Im lam; that is a crossing (a root on the axis), not delay independence
+        r = math.sqrt(max(disc, 0.0))
         ws = {lc.imag + r, lc.imag - r}
         for w in ws:
             if w <= 1e-12 * (1.0 + abs(lc) + abs(mc)):
