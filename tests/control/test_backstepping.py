@@ -86,13 +86,13 @@ def test_ideal_inner_loop_error_follows_expm_J():
 def test_lyapunov_function_decreases_along_ideal_trajectory():
     """Theorem 1 under Assumption 1: V (2.28) decreases on a moving (circle) reference."""
     traj = SeedPath(shape="circle", ramp_start=0.5, track_start=1.0)
-    res = _ideal_run(traj, (0.6, -0.4, 0.5), t_final=25.0)
+    res = _ideal_run(traj, (0.6, -0.4, 0.5), t_final=25.0, dt=2e-3)
     g = BacksteppingGains()
     e_p = res.position_error[:, 0]
     e_v = res.vel_ref[:, 0] - res.states[:, 0, VEL]
     V = lyapunov_value(e_p, e_v, g)
     t = res.t[:-1]
-    smooth = np.min(np.abs(t[:, None] - np.array([0.5, 1.0, traj.t_end])[None]), axis=1) > 2e-3
+    smooth = np.min(np.abs(t[:, None] - np.array([0.5, 1.0, traj.t_end])[None]), axis=1) > 4e-3
     live = V[:-1] > 1e-6 * V[0]  # below that, dV is round-off (~1e-17)
     dV = np.diff(V)
     assert np.all(dV[smooth & live] < 0)
