@@ -239,10 +239,10 @@ def _udp_drops(port: int) -> int:
     raise AssertionError(f"no UDP socket on 127.0.0.1:{port}")
 
 
-def _blast(ports: dict, n: int, seed: int, per_burst: int, pause: float, gcs=None) -> dict:
-    """Send ``n`` hostile datagrams to each port; returns each port's kernel drops read right after
-    (while the master still runs), so that ``rejected + dropped == n`` can be checked exactly."""
-    junk = _fuzz_datagrams(n, seed)
+def _blast(ports: dict, junk: list[bytes], per_burst: int, pause: float, gcs=None) -> dict:
+    """Send the hostile datagrams ``junk`` to each port; returns each port's kernel drops read right after
+    (while the master still runs), so that ``rejected + dropped == len(junk)`` can be checked exactly."""
+    n = len(junk)
     before = {k: _udp_drops(a[1]) for k, a in ports.items()}
     blaster = MavSocket(system_id=7)
     for start in range(0, n, per_burst):
@@ -297,12 +297,15 @@ def test_connect_to_running_vehicles_and_fuzz_the_master(tmp_path):
                 [sys.executable, "-m", "uavgames.flight.vehicle", "--system-id", str(sid), "--port", str(ports[-1]),
                  "--mocap-to", f"127.0.0.1:{mocap_port}", "--start", str(x), "0", "0", "--time-scale", str(TIME_SCALE),
                  "--telemetry-rate", "10"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
-        args = _args(tmp_path, "--mocap-port", str(mocap_port))
+        # a 30 s path: the flood (made before the flight) must end, and its drops be read, while the master
+        # runs -- on a loaded machine the blaster itself needs 10 s or more for it
+        junk = _fuzz_datagrams(100_000, 5)
+        args = _args(tmp_path, "--mocap-port", str(mocap_port), "--set", "sim.t_final=30")
         for p in ports:
             args += ["--connect", f"127.0.0.1:{p}"]
         master = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         _wait_for(tmp_path / "formation-directed-flight.mcap", "messages", 60)
-        drops = _blast({"mocap": ("127.0.0.1", mocap_port)}, 100_000, 5, 500, 0.025)  # 20,000 a second
+        drops = _blast({"mocap": ("127.0.0.1", mocap_port)}, junk, 500, 0.025)  # 20,000 a second
         stdout, stderr = master.communicate(timeout=120)
         assert master.returncode == 0, stderr[-2000:]
     finally:
@@ -330,6 +333,7 @@ def test_fuzz_every_master_port_during_a_flight(tmp_path):
     for a vehicle's poses, queued behind the flood, to age past the 0.5 s motion-capture failsafe: a
     correct failsafe, but a property of that machine's load, not of the stack.)  (The 100,000-datagram
     fuzz of one port is ``test_connect_to_running_vehicles_...`` and, for a vehicle, ``test_fuzz.py``.)"""
+    junk = _fuzz_datagrams(FUZZ_PER_PORT, 6)
     gcs = MavSocket(system_id=250)
     proc = subprocess.Popen(_args(tmp_path, "--gcs", f"udpout:127.0.0.1:{gcs.address[1]}", "--set",
                                   "sim.t_final=30"), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
@@ -339,7 +343,7 @@ def test_fuzz_every_master_port_during_a_flight(tmp_path):
         ports = {k: ("127.0.0.1", int(v.rsplit(":", 1)[1])) for k, v in (w.split("=") for w in line.split()[4:])}
         assert set(ports) == {"command", "mocap", "gcs"}
         _wait_for(tmp_path / "formation-directed-flight.mcap", "messages", 60)
-        drops = _blast(ports, FUZZ_PER_PORT, 6, 60, 0.02, gcs)  # 3,000 a second per port
+        drops = _blast(ports, junk, 60, 0.02, gcs)  # 3,000 a second per port
         stdout, stderr = proc.communicate(timeout=120)
     finally:
         if proc.poll() is None:

@@ -6,16 +6,17 @@ Mounted by ``uavgames.cli`` as ``app.command("sweep")(sweep)``.  See docs/sweeps
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Optional
+from typing import TYPE_CHECKING, Optional
 
 import typer
 from rich.console import Console
 
 from uavgames.core.cli import emit_json, error_boundary, progress_bar
 from uavgames.errors import SweepError
-from uavgames.sweep.figures import sweep_figures, write_figures
-from uavgames.sweep.run import SweepOutcome, run_sweep
 from uavgames.sweep.spec import SweepSpec, build_spec
+
+if TYPE_CHECKING:
+    from uavgames.sweep.run import SweepOutcome
 
 __all__ = ["sweep", "DEFAULT_WORKERS", "summary"]
 
@@ -23,7 +24,7 @@ __all__ = ["sweep", "DEFAULT_WORKERS", "summary"]
 DEFAULT_WORKERS = 2
 
 
-def summary(spec: SweepSpec, outcome: SweepOutcome, figures: list) -> dict:
+def summary(spec: SweepSpec, outcome: "SweepOutcome", figures: list) -> dict:
     """The ``--json`` object of a sweep."""
     return {
         "scenario": spec.name,
@@ -74,6 +75,10 @@ def sweep(
     """Run a scenario over a grid of field values and/or seeded Monte-Carlo samples on Dask, writing one
     Parquet table (a part file per finished task; a rerun skips finished rows) and summary figures."""
     with error_boundary(as_json):
+        # Dask and matplotlib are imported here, not at start-up: every other command starts without them
+        from uavgames.sweep.figures import sweep_figures, write_figures
+        from uavgames.sweep.run import run_sweep
+
         if scheduler is not None and workers is not None:
             raise SweepError("--workers sets the size of the embedded cluster; with --scheduler the scheduler's "
                              "own workers run the sweep: drop one of them")
