@@ -8,6 +8,7 @@ byte flip and splice of them.
 from __future__ import annotations
 
 import random
+import time
 
 import pytest
 
@@ -37,6 +38,7 @@ def _messages():
         mavlink.MAVLink_command_ack_message(mavlink.MAV_CMD_NAV_LAND, 0),
         mavlink.MAVLink_attitude_message(7, 0.1, -0.2, 0.3, 0.0, 0.0, 0.0),
         mavlink.MAVLink_local_position_ned_message(7, 1.0, 2.0, -3.0, 0.1, 0.2, 0.3),
+        mavlink.MAVLink_button_change_message(1000, 900, 3),  # id 257: the id's second byte
     ]
 
 
@@ -44,13 +46,16 @@ def _messages():
 def frames():
     s = MavSocket(system_id=42)
     v2 = [s.pack(m) for m in _messages()]
-    s.mav.WIRE_PROTOCOL_VERSION = "1.0"  # a MAVLink 1 frame too (ids below 256)
-    v1_sender = mavlink.MAVLink(None, srcSystem=5, srcComponent=1, use_native=False)
-    v1_sender.WIRE_PROTOCOL_VERSION = "1.0"
-    v1 = [_messages()[0].pack(v1_sender, force_mavlink1=True)]
     s.close()
-    assert v1[0][0] == 0xFE and all(f[0] == 0xFD for f in v2)
-    return v2 + v1
+    signer = mavlink.MAVLink(None, srcSystem=4, srcComponent=1)  # a signed frame: 13 more bytes
+    signer.signing.secret_key, signer.signing.sign_outgoing, signer.signing.timestamp = bytes(range(32)), True, 1
+    signed = _messages()[1].pack(signer)
+    v1_sender = mavlink.MAVLink(None, srcSystem=5, srcComponent=1)  # MAVLink 1 (ids below 256); its first
+    v1 = [mavlink.MAVLink_heartbeat_message(2, 0, 0, 13, 4, 3).pack(v1_sender, force_mavlink1=True)]  # payload
+    # byte (13) is no message id
+    assert v1[0][0] == 0xFE and v1[0][6] == 13 and 13 not in mavlink.mavlink_map
+    assert all(f[0] == 0xFD for f in v2) and signed[2] & mavlink.MAVLINK_IFLAG_SIGNED and v2[-1][8] == 1
+    return v2 + [signed] + v1
 
 
 def _same(data: bytes) -> None:
@@ -116,18 +121,47 @@ def test_random_splices_and_bytes_agree_with_pymavlink(frames):
 def test_a_socket_keeps_one_decoder_and_a_bad_datagram_does_not_spoil_the_next(frames):
     rx, tx = MavSocket(system_id=1), MavSocket(system_id=2)
     try:
+        assert not rx.wait(0.05) and not rx.wait(0.0)  # nothing waiting
         bad = bytearray(frames[0])
         bad[-1] ^= 0xFF
         for d in (bytes(bad), frames[1][:7], frames[1], b"\xfd" * 40, frames[0]):
             tx.send_bytes(d, rx.address)
-        got = []
-        for _ in range(50):
-            rx.wait(0.05)
-            got += rx.receive()
-            if rx.stats.received + rx.stats.rejected == 5:
-                break
-        assert [m.get_type() for m, _ in got] == ["ATT_POS_MOCAP", "HEARTBEAT"]
-        assert (rx.stats.received, rx.stats.rejected) == (2, 3)
+        tx.send(mavlink.MAVLink_heartbeat_message(6, 8, 0, 0, 0, 3), rx.address)  # packed as system 2
+        assert tx.stats.sent == 6 and tx.stats.send_errors == 0
+        # loopback queues a datagram within sendto: all six wait now
+        assert rx.wait(0.5) and not rx.wait(0.0)  # waiting; a zero timeout never blocks and says False
+        got = rx.receive()  # one call reads everything queued, past the rejected datagrams
+        assert [m.get_type() for m, _ in got] == ["ATT_POS_MOCAP", "HEARTBEAT", "HEARTBEAT"]
+        assert [(m.get_srcSystem(), m.get_srcComponent()) for m, _ in got] == [(42, 1), (42, 1), (2, 1)]
+        assert (rx.stats.received, rx.stats.rejected, rx.stats.messages_received) == (3, 3, 3)
+        tx.send_bytes(frames[0] + frames[1], rx.address)  # one datagram, two messages
+        assert rx.wait(2.0) and len(rx.receive()) == 2 and rx.stats.messages_received == 5
+        tx.send_bytes(b"x", ("127.0.0.1", 0))  # the kernel refuses port 0: counted, not raised
+        tx.send_bytes(b"x", ("127.0.0.1", 0))
+        assert tx.stats.send_errors == 2 and tx.stats.sent == 7
+    finally:
+        rx.close()
+        tx.close()
+
+
+
+def test_an_icmp_error_on_receive_is_skipped_not_an_end_of_the_queue(frames):
+    """Linux reports an earlier datagram's ICMP port-unreachable on a later recvfrom (ConnectionRefusedError):
+    that is no datagram, and what is queued behind it is still read in the same call."""
+    import socket
+
+    rx, tx = MavSocket(system_id=1), MavSocket(system_id=2)
+    try:
+        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+            s.bind(("127.0.0.1", 0))
+            closed = s.getsockname()
+        rx.sock.connect(closed)  # a connected UDP socket gets the ICMP error of its own send ...
+        rx.sock.send(b"x")
+        time.sleep(0.02)
+        rx.sock.connect(tx.address)  # ... and keeps it pending across a new connect, to the sender here
+        tx.sock.sendto(frames[1], rx.address)
+        got = rx.receive()
+        assert [m.get_type() for m, _ in got] == ["ATT_POS_MOCAP"] and rx.stats.rejected == 0
     finally:
         rx.close()
         tx.close()

@@ -71,13 +71,10 @@ def parse_datagram(data: bytes, parser=None) -> list | None:
     if frames is None:
         return None
     parser = mavlink.MAVLink(None) if parser is None else parser
-    try:
-        msgs = [parser.decode(f) for f in frames]
+    try:  # (no UNKNOWN_nn can come back: _frames let only known ids through; BAD_DATA is parse_char's)
+        return [parser.decode(f) for f in frames]
     except Exception:  # noqa: BLE001 - pymavlink raises assorted errors on hostile input: reject, never crash
         return None
-    if any(m.get_type() == "BAD_DATA" or m.get_type().startswith("UNKNOWN_") for m in msgs):
-        return None
-    return msgs
 
 
 class MavSocket:
