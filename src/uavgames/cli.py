@@ -24,20 +24,20 @@ from rich.markup import escape
 from rich.table import Table
 
 from uavgames.core.cli import emit_json, error_boundary, print_mapping, progress_bar
-from uavgames.core.registry import KINDS, all_kinds, builtin_names, get_kind, load_scenario
+from uavgames.core.registry import KINDS, builtin_names, get_kind, kind_app, load_scenario
 from uavgames.core.runner import run_to_folder
 from uavgames.core.verdict import HOLDS
 from uavgames.errors import ScenarioError
 from uavgames.flight import cli as flight_cli
-from uavgames.reproduce import run_rows, write_report_dir
 from uavgames.sweep import cli as sweep_cli
 
 app = typer.Typer(add_completion=False, no_args_is_help=True,
                   help="Multi-UAV distributed control and differential games (seed reproduction and design).")
 
-for _kind in all_kinds():
-    if _kind.app is not None:
-        app.add_typer(_kind.app, name=_kind.name, help=_kind.help)
+for _name in KINDS:  # each kind's sub-app, without importing the kind's numerics (they load when a command runs)
+    _sub = kind_app(_name)
+    if _sub is not None:
+        app.add_typer(_sub, name=_name, help=_sub.info.help)
 
 
 @app.command()
@@ -186,6 +186,8 @@ def reproduce(
     quiet: bool = typer.Option(False, "--quiet", help="No progress output (off a terminal: a line every few seconds)."),
 ) -> None:
     """Run the seed experiments implemented so far and print seed vs ours with verdicts."""
+    from uavgames.reproduce import run_rows, write_report_dir  # every kind's rows: imported when used
+
     with error_boundary(as_json):
         with progress_bar("reproduce", as_json=as_json, quiet=quiet) as cb:
             rows = run_rows(only or None, progress=cb)

@@ -18,4 +18,4 @@ def _analyze(scn, **options) -> dict:
 
 KIND = ScenarioKind(name="containment", schema=ContainmentScenario, run=run, write=write, rows=ROWS, app=app,
                     analyze=_analyze,
-                    help="Multi-leader / multi-follower output containment game on quadrotors (seed chapter 5).")
+                    help=app.info.help)

@@ -12,6 +12,7 @@ Adding a kind is one package and one line in :data:`KINDS`.
 from __future__ import annotations
 
 import importlib
+import importlib.util
 from dataclasses import dataclass
 from functools import lru_cache
 from importlib import resources
@@ -22,7 +23,7 @@ from uavgames.core.sources import apply_overrides, read_source, validate_model
 from uavgames.core.verdict import Row
 from uavgames.errors import ScenarioError
 
-__all__ = ["ScenarioKind", "KINDS", "get_kind", "all_kinds", "load_scenario", "validate", "builtin_dir",
+__all__ = ["ScenarioKind", "KINDS", "get_kind", "all_kinds", "kind_app", "load_scenario", "validate", "builtin_dir",
            "builtin_names", "run_builtin", "Progress"]
 
 Progress = Callable[[float], None]
@@ -103,6 +104,18 @@ def get_kind(name: str) -> ScenarioKind:
 
 def all_kinds() -> list[ScenarioKind]:
     return [get_kind(n) for n in KINDS]
+
+
+def kind_app(name: str):
+    """The typer sub-app of kind ``name`` (``uavgames <name> ...``), or None: the ``app`` of the module ``cli``
+    beside the kind's registry module, imported without the rest of the kind (so the command line starts
+    without every kind's numerics).  The kind's ``KIND.app`` is the same object (tests/test_registry_apps.py)."""
+    if name not in KINDS:
+        raise ScenarioError(f"unknown scenario kind {name!r}; known kinds: {', '.join(KINDS)}")
+    module = KINDS[name].rsplit(".", 1)[0] + ".cli"
+    if importlib.util.find_spec(module) is None:
+        return None
+    return getattr(importlib.import_module(module), "app", None)
 
 
 def builtin_dir() -> Path:

@@ -11,12 +11,11 @@ import typer
 
 from uavgames.core.cli import emit_json, error_boundary, print_mapping
 from uavgames.core.registry import load_scenario
-from uavgames.formation.analysis import analyze_formation
 
 __all__ = ["app", "analyze", "print_analysis"]
 
 app = typer.Typer(add_completion=False, no_args_is_help=True,
-                  help="Formation flight over digraphs with delays (seed chapter 2).")
+                  help="Formation flight over digraphs with delays and packet loss (seed chapter 2).")
 
 
 @app.command()
@@ -28,6 +27,8 @@ def analyze(
     as_json: bool = typer.Option(False, "--json", help="Print one JSON object (unbounded values are null)."),
 ) -> None:
     """Delay-stability certificates of a formation: Theorems 2-4, exact roots, delay margin."""
+    from uavgames.formation.analysis import analyze_formation  # the delay toolkit: imported when used
+
     with error_boundary(as_json):
         out = analyze_formation(load_scenario(scenario, set_), model)
     if as_json:

@@ -9,4 +9,4 @@ from uavgames.formation.schema import FormationScenario
 
 KIND = ScenarioKind(name="formation", schema=FormationScenario, run=run, write=write, rows=ROWS, app=app,
                     analyze=analyze_formation, run_many=run_many,
-                    help="Formation flight over digraphs with delays and packet loss (seed chapter 2).")
+                    help=app.info.help)

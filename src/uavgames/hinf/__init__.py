@@ -16,16 +16,44 @@ Critical attenuation levels: :func:`critical_levels`, :func:`gamma_star_gare`,
 :func:`gamma_star_sufficient`.  See docs/chapter4.md and docs/seed-notes.md.
 """
 
-from uavgames.hinf.certificate import Certificate, certify, l2_gain, l2_gain_hamiltonian
-from uavgames.hinf.data import OutputData, ProbingNoise, StateData, collect_data
-from uavgames.hinf.designs import alg1, alg2, initial_gain, nash, suboptimal
-from uavgames.hinf.gamma_star import CriticalLevels, critical_levels, gamma_star_gare, gamma_star_sufficient
-from uavgames.hinf.learning import LearningResult, alg3, alg4, min_data_groups
-from uavgames.hinf.plant import HinfPlant, f16_lateral, make_plant
-from uavgames.hinf.plant_files import builtin_plants, load_plant
-from uavgames.hinf.result import HinfDesign, IterationRecord
-from uavgames.hinf.schema import AlgorithmConfig, LearningConfig
-from uavgames.hinf.workflow import METHODS, design
+import importlib
+
+#: public name -> module (imported on first use: ``import uavgames.hinf`` stays light, so does every
+#: command line that does not run a design)
+_WHERE = {
+    "Certificate": "uavgames.hinf.certificate",
+    "certify": "uavgames.hinf.certificate",
+    "l2_gain": "uavgames.hinf.certificate",
+    "l2_gain_hamiltonian": "uavgames.hinf.certificate",
+    "OutputData": "uavgames.hinf.data",
+    "ProbingNoise": "uavgames.hinf.data",
+    "StateData": "uavgames.hinf.data",
+    "collect_data": "uavgames.hinf.data",
+    "alg1": "uavgames.hinf.designs",
+    "alg2": "uavgames.hinf.designs",
+    "initial_gain": "uavgames.hinf.designs",
+    "nash": "uavgames.hinf.designs",
+    "suboptimal": "uavgames.hinf.designs",
+    "CriticalLevels": "uavgames.hinf.gamma_star",
+    "critical_levels": "uavgames.hinf.gamma_star",
+    "gamma_star_gare": "uavgames.hinf.gamma_star",
+    "gamma_star_sufficient": "uavgames.hinf.gamma_star",
+    "LearningResult": "uavgames.hinf.learning",
+    "alg3": "uavgames.hinf.learning",
+    "alg4": "uavgames.hinf.learning",
+    "min_data_groups": "uavgames.hinf.learning",
+    "HinfPlant": "uavgames.hinf.plant",
+    "f16_lateral": "uavgames.hinf.plant",
+    "make_plant": "uavgames.hinf.plant",
+    "builtin_plants": "uavgames.hinf.plant_files",
+    "load_plant": "uavgames.hinf.plant_files",
+    "HinfDesign": "uavgames.hinf.result",
+    "IterationRecord": "uavgames.hinf.result",
+    "AlgorithmConfig": "uavgames.hinf.schema",
+    "LearningConfig": "uavgames.hinf.schema",
+    "METHODS": "uavgames.hinf.workflow",
+    "design": "uavgames.hinf.workflow",
+}
 
 __all__ = [
     "HinfPlant", "make_plant", "f16_lateral",
@@ -36,3 +64,15 @@ __all__ = [
     "CriticalLevels", "critical_levels", "gamma_star_gare", "gamma_star_sufficient",
     "design", "load_plant", "builtin_plants", "LearningConfig", "AlgorithmConfig", "METHODS",
 ]
+
+
+def __getattr__(name: str):
+    if name in _WHERE:
+        value = getattr(importlib.import_module(_WHERE[name]), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))

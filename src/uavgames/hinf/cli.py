@@ -16,10 +16,6 @@ import typer
 
 from uavgames.core.cli import emit_json, error_boundary
 from uavgames.errors import ScenarioError
-from uavgames.hinf.gamma_star import critical_levels
-from uavgames.hinf.plant_files import load_plant
-from uavgames.hinf.workflow import METHODS
-from uavgames.hinf.workflow import design as run_design
 
 app = typer.Typer(add_completion=False, no_args_is_help=True,
                   help="H-infinity static output-feedback design (seed chapter 4).")
@@ -38,6 +34,10 @@ def design(
     as_json: bool = typer.Option(False, "--json", help="Print one JSON object."),
 ) -> None:
     """Design the gains with one method and print them with their certificate."""
+    from uavgames.hinf.plant_files import load_plant  # the designs (python-control): imported when used
+    from uavgames.hinf.workflow import METHODS
+    from uavgames.hinf.workflow import design as run_design
+
     with error_boundary(as_json):
         if method not in METHODS:
             raise ScenarioError(f"unknown --method {method!r}; choose one of {', '.join(METHODS)}.")
@@ -66,6 +66,9 @@ def gamma_star(
     as_json: bool = typer.Option(False, "--json", help="Print one JSON object."),
 ) -> None:
     """Critical attenuation levels: the GARE's and the Kleinman algorithms' sufficient condition."""
+    from uavgames.hinf.gamma_star import critical_levels  # imported when used
+    from uavgames.hinf.plant_files import load_plant
+
     with error_boundary(as_json):
         pl, _, _ = load_plant(plant, set_)
         levels = critical_levels(pl)

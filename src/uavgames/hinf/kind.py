@@ -7,4 +7,4 @@ from uavgames.hinf.run import run, write
 from uavgames.hinf.schema import HinfScenario
 
 KIND = ScenarioKind(name="hinf", schema=HinfScenario, run=run, write=write, rows=EXPERIMENTS, app=app,
-                    help="H-infinity static output-feedback design (seed chapter 4).")
+                    help=app.info.help)
