@@ -21,6 +21,8 @@ import pytest
 from uavgames.flight.link import MavSocket, mavlink
 from uavgames.io.mcaplog import iter_recovered
 
+pytestmark = pytest.mark.cpu_exclusive  # alone on the machine: see tests/conftest.py
+
 TIME_SCALE = 1.5
 PATH_S = 14.0  #: the circle starts ramping 10 s after take-off; the path ends 14 s after it
 #: [m], followers' rms formation error along TRACK_PATH (measured at TIME_SCALE 1.5 on 2 cores: 0.07-0.15 /

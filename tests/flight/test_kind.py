@@ -15,12 +15,14 @@ from uavgames.io.mcaplog import iter_recovered
 runner = CliRunner()
 
 
+@pytest.mark.cpu_exclusive  # a real-time flight: alone on the machine (tests/conftest.py)
 def test_the_reproduce_row_flies_at_ten_percent_loss():
     row = ROWS["flight-loss-10"]()
     assert row.verdict is HOLDS, row.ours
     assert "4 vehicles" in row.ours and "0 failsafe events" in row.ours
 
 
+@pytest.mark.cpu_exclusive
 def test_run_writes_the_log_report_and_summary(tmp_path):
     res = runner.invoke(app, ["run", "fly-formation-directed-loss10", "--json", "--out", str(tmp_path),
                               "--set", "set=[sim.t_final=12]", "--set", "flight.loss=0",
