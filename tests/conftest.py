@@ -2,7 +2,7 @@
 
 A flight is a master and four virtual vehicles (and, with loss, two relays) in real time at 1.5 x wall time:
 about two cores of work on a 2-core machine.  Beside another pytest-xdist worker the master was starved
-(951 set points in a 27 s flight instead of thousands, formation errors over their bounds, a flight that
+(951 set points in an 18 s flight instead of 2,300-3,600, formation errors over their bounds, flights that
 ran out of time), so every test takes a lock for its whole run protocol (set-up of its fixtures included):
 shared for ordinary tests, exclusive for a flight.  A writer-preferring pair of ``flock`` files: a flight
 first closes the turnstile (new tests wait there), then waits for the tests in progress to end.
