@@ -92,11 +92,15 @@ class ScenarioKind:
     run_many: Callable[[list], list] | None = None
 
 
-def get_kind(name: str) -> ScenarioKind:
-    """The registered kind ``name`` (imports its package on first use)."""
+def _registry_module(name: str) -> str:
     if name not in KINDS:
         raise ScenarioError(f"unknown scenario kind {name!r}; known kinds: {', '.join(KINDS)}")
-    kind = importlib.import_module(KINDS[name]).KIND
+    return KINDS[name]
+
+
+def get_kind(name: str) -> ScenarioKind:
+    """The registered kind ``name`` (imports its package on first use)."""
+    kind = importlib.import_module(_registry_module(name)).KIND
     if kind.name != name:
         raise RuntimeError(f"registry line {name!r} points at a package whose KIND is {kind.name!r}")
     return kind
@@ -110,9 +114,7 @@ def kind_app(name: str):
     """The typer sub-app of kind ``name`` (``uavgames <name> ...``), or None: the ``app`` of the module ``cli``
     beside the kind's registry module, imported without the rest of the kind (so the command line starts
     without every kind's numerics).  The kind's ``KIND.app`` is the same object (tests/test_registry_apps.py)."""
-    if name not in KINDS:
-        raise ScenarioError(f"unknown scenario kind {name!r}; known kinds: {', '.join(KINDS)}")
-    module = KINDS[name].rsplit(".", 1)[0] + ".cli"
+    module = _registry_module(name).rsplit(".", 1)[0] + ".cli"
     if importlib.util.find_spec(module) is None:
         return None
     return getattr(importlib.import_module(module), "app", None)
