@@ -35,7 +35,7 @@ from uavgames.control.attitude import AttitudePID
 from uavgames.core.arrays import readonly
 from uavgames.models.layout import EULER, N_STATE, PHI, PSI, THETA
 from uavgames.models.quadrotor import QuadrotorParams
-from uavgames.sim.compiled import constants, inner_loop, rigid_body_rk4
+from uavgames.sim.compiled import constants, inner_loop, pid_gains, rigid_body_rk4
 from uavgames.sim.guard import StopSignal
 from uavgames.sim.integrate import rk4_step, whole_multiple
 from uavgames.sim.result import ExitReason
@@ -125,7 +125,7 @@ def simulate(d: ContainmentDesign, leader_pos: FloatArray, follower_pos: FloatAr
     x[:, :3] = follower_pos
     # the quadrotors' inner loop and RK4 run compiled (equal to attitude_control / rotor_wrench /
     # rk4_step(dynamics): tests/flight/test_vehicle_compiled.py)
-    consts, gains = constants(params), tuple(np.array(v, dtype=float) for v in (pid.P, pid.D, pid.I))
+    consts, gains = constants(params), pid_gains(pid)
     att_mem = np.zeros((N, 6))
     ns, every, n = cfg.substeps, cfg.store_every, cfg.n_control
     K = n // every + 1

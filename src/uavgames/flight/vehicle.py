@@ -78,7 +78,7 @@ from uavgames.flight.link import MavSocket, mavlink
 from uavgames.models.layout import EULER, N_STATE, OMEGA, PHI, POS, PSI, THETA, VEL, VZ, Z
 from uavgames.models.quadrotor import QuadrotorParams
 from uavgames.models.rotations import euler_to_quat, quat_to_euler
-from uavgames.sim.compiled import constants, inner_loop, rigid_body_rk4
+from uavgames.sim.compiled import constants, inner_loop, pid_gains, rigid_body_rk4
 
 __all__ = [
     "DT",
@@ -161,7 +161,7 @@ class VirtualVehicle:
         # the inner loop and the RK4 step run compiled (sim.compiled: the formulas of attitude_control,
         # rotor_wrench and rk4_step(dynamics), checked against them in tests/flight/test_vehicle_compiled.py)
         self._consts = constants(self.params)
-        self._gains = tuple(np.array(g, dtype=float) for g in (self.pid.P, self.pid.D, self.pid.I))
+        self._gains = pid_gains(self.pid)
         # load (or compile) both now: a first call in flight would stall the vehicle past the mocap failsafe
         self._no_dw = np.zeros((1, 6))
         inner_loop(np.zeros((1, N_STATE)), np.zeros((1, 3)), np.zeros(1), np.zeros((1, 6)), True, *self._gains, DT,

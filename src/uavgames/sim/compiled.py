@@ -15,9 +15,9 @@ import numpy as np
 from uavgames.control.inversion import MIN_FZ_FRACTION
 from uavgames.models.quadrotor import QuadrotorParams
 
-__all__ = ["constants", "wrap", "deriv", "axpy", "rk4_end", "still", "attitude_rotors", "wrench", "inner_loop",
-           "rigid_body_rk4", "C_MASS", "C_G", "C_WEIGHT", "C_MIN_FZ", "C_K", "C_LK", "C_D", "C_IX", "C_IY", "C_IZ",
-           "C_OMEGA_H", "C_OMEGA_MAX", "C_HOVER_DEN"]
+__all__ = ["constants", "pid_gains", "wrap", "deriv", "axpy", "rk4_end", "still", "attitude_rotors", "wrench",
+           "inner_loop", "rigid_body_rk4", "C_MASS", "C_G", "C_WEIGHT", "C_MIN_FZ", "C_K", "C_LK", "C_D", "C_IX",
+           "C_IY", "C_IZ", "C_OMEGA_H", "C_OMEGA_MAX", "C_HOVER_DEN"]
 
 # indices into the constants vector handed to the kernel
 C_MASS, C_G, C_WEIGHT, C_MIN_FZ, C_K, C_LK, C_D, C_IX, C_IY, C_IZ, C_OMEGA_H, C_OMEGA_MAX, C_HOVER_DEN = range(13)
@@ -35,6 +35,11 @@ def constants(params: QuadrotorParams) -> np.ndarray:
     c[C_OMEGA_H], c[C_OMEGA_MAX] = params.omega_hover, params.omega_max
     c[C_HOVER_DEN] = 8.0 * params.k_thrust * params.omega_hover  # hover_delta (2.18)
     return c
+
+
+def pid_gains(pid) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The attitude PID's ``(P, D, I)`` as float arrays, the gain arguments of the compiled inner loop."""
+    return np.asarray(pid.P, float), np.asarray(pid.D, float), np.asarray(pid.I, float)
 
 
 @numba.njit(cache=True, fastmath=False, inline="always")

@@ -33,7 +33,7 @@ import numpy as np
 
 from uavgames.errors import UnsupportedError
 from uavgames.models.layout import N_STATE
-from uavgames.sim.compiled import constants
+from uavgames.sim.compiled import constants, pid_gains
 from uavgames.sim.guard import BYTES_PER_AGENT_SAMPLE, FAST_STEP_BUDGET, FLUSH_SAMPLES, FLUSH_SECONDS, check_budget
 from uavgames.sim.laws import OffsetReference, TrackingLaw
 from uavgames.sim.network import (FAIL_COMMAND, FAIL_FORCE, FAIL_INFEASIBLE, FAIL_STATE, FOLLOWER, LEADER, MET_COUNT,
@@ -244,8 +244,7 @@ class _Run:
         self.fail_step = np.full(m, -1, dtype=np.int64)
         self.fail_code = np.zeros(m, dtype=np.int64)
         self.kernel = net_steps_serial if m < SERIAL_BELOW or numba.get_num_threads() == 1 else net_steps
-        self.consts = (constants(params), np.asarray(pid.P, float), np.asarray(pid.D, float),
-                       np.asarray(pid.I, float), _state_bounds(cfg))
+        self.consts = (constants(params), *pid_gains(pid), _state_bounds(cfg))
 
     def steps(self, k0: int, k1: int) -> None:
         net, cfg, o = self.net, self.cfg, self.out
