@@ -10,13 +10,15 @@ import sys
 
 import pytest
 
+import uavgames.delay as delay
 import uavgames.hinf as hinf
-from uavgames.core.registry import KINDS, get_kind, kind_app
+import uavgames.pursuit as pursuit
+from uavgames.core.registry import KINDS, builtin_dir, get_kind, kind_app, kind_schema
 from uavgames.errors import ScenarioError
 
 HEAVY = ["uavgames.formation.analysis", "uavgames.hinf.certificate", "uavgames.containment.analysis",
          "uavgames.reproduce", "uavgames.delay", "control", "scipy.signal", "cvxpy", "dask", "distributed",
-         "matplotlib", "numba"]
+         "matplotlib", "numba", "uavgames.pursuit.game", "scipy.special"]
 
 
 @pytest.mark.parametrize("name", list(KINDS))
@@ -51,10 +53,43 @@ def test_a_sub_app_command_still_runs_its_numerics(tmp_path):
     assert out["plant"] == "f16-lateral" and out["gamma"] > 0
 
 
-def test_hinf_exports_load_on_first_use():
-    assert set(hinf._WHERE) == set(hinf.__all__)
-    for name in hinf.__all__:
-        assert getattr(hinf, name) is getattr(__import__(hinf._WHERE[name], fromlist=[name]), name)
-    assert set(hinf.__all__) <= set(dir(hinf))
+@pytest.mark.parametrize("package", [hinf, delay, pursuit], ids=lambda p: p.__name__)
+def test_package_exports_load_on_first_use(package):
+    assert set(package._WHERE) == set(package.__all__)
+    for name in package.__all__:
+        assert getattr(package, name) is getattr(__import__(package._WHERE[name], fromlist=[name]), name)
+    assert set(package.__all__) <= set(dir(package))
     with pytest.raises(AttributeError, match="no attribute 'nope'"):
-        hinf.nope  # noqa: B018
+        package.nope  # noqa: B018
+
+
+@pytest.mark.parametrize("name", list(KINDS))
+def test_kind_schema_is_the_kinds_own_schema(name):
+    assert kind_schema(name) is get_kind(name).schema
+    with pytest.raises(ScenarioError, match="unknown scenario kind 'nope'"):
+        kind_schema("nope")
+
+
+def _one_builtin_per_kind() -> dict[str, str]:
+    import yaml
+
+    out: dict[str, str] = {}
+    for path in sorted(builtin_dir().glob("*.yaml")):
+        out.setdefault(yaml.safe_load(path.read_text()).get("kind", "single"), path.stem)
+    return out
+
+
+def test_validating_a_scenario_imports_only_its_schema():
+    """``load_scenario`` (the first step of ``uavgames fly`` and of every command) reads the kind's schema
+    module, not its runner, rows or figures, nor any heavy library the schema does not use.  (Pursuit and
+    containment scenarios are checked with their numerics when validated: Theorem 2's conditions, the GAREs.)"""
+    names = _one_builtin_per_kind()
+    assert set(names) == set(KINDS)
+    names = {k: v for k, v in names.items() if k not in ("pursuit", "containment")}
+    unwanted = [m for m in HEAVY if m != "uavgames.delay"] + \
+        [KINDS[k].rsplit(".", 1)[0] + part for k in KINDS for part in (".run", ".rows", ".kind")]
+    code = ("import json, sys; from uavgames.core.registry import load_scenario; "
+            f"[load_scenario(n) for n in {list(names.values())!r}]; "
+            f"print(json.dumps([m for m in {unwanted!r} if m in sys.modules]))")
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, check=True)
+    assert json.loads(res.stdout) == []

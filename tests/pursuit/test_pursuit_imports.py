@@ -1,7 +1,8 @@
 """The pursuit game core imports no chapter package; the kind layer beside it imports no chapter-2 package.
 
 The game core (``__init__``, ``game``, ``value``, ``capture``, ``kinematic``) may use only
-``uavgames.errors``, ``uavgames.core.arrays`` and ``uavgames.sim.integrate`` besides itself: checked
+``uavgames.errors``, ``uavgames.core.arrays``, ``uavgames.core.lazy`` (the package's lazy exports) and
+``uavgames.sim.integrate`` besides itself: checked
 statically (its import statements) and dynamically (what ``import uavgames.pursuit`` loads in a fresh
 interpreter).  Every module of the package (the scenario kind included) is checked for chapter-2 and
 chapter-4 imports.
@@ -18,7 +19,7 @@ from pathlib import Path
 import uavgames.pursuit
 
 CORE = ("__init__", "game", "value", "capture", "kinematic")
-ALLOWED = ("uavgames", "uavgames.errors", "uavgames.core", "uavgames.core.arrays", "uavgames.sim",
+ALLOWED = ("uavgames", "uavgames.errors", "uavgames.core", "uavgames.core.arrays", "uavgames.core.lazy", "uavgames.sim",
            "uavgames.sim.integrate")
 FORBIDDEN = ("uavgames.formation", "uavgames.single", "uavgames.control", "uavgames.models", "uavgames.delay",
              "uavgames.graphs", "uavgames.hinf", "uavgames.sim.quadsim", "uavgames.sim.laws")

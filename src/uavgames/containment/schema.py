@@ -195,3 +195,6 @@ class ContainmentScenario(ScenarioHeader):
         return BuiltContainment(self.design_domain(), np.asarray(self.leaders.positions, float),
                                 np.asarray(self.followers.initial_positions, float), settings,
                                 QuadrotorParams(mass=self.plant.mass, g=self.plant.g))
+
+
+SCHEMA = ContainmentScenario  #: the scenario model of kind ``containment`` (read by ``core.registry.kind_schema``)

@@ -23,8 +23,8 @@ from uavgames.core.sources import apply_overrides, read_source, validate_model
 from uavgames.core.verdict import Row
 from uavgames.errors import ScenarioError
 
-__all__ = ["ScenarioKind", "KINDS", "get_kind", "all_kinds", "kind_app", "load_scenario", "validate", "builtin_dir",
-           "builtin_names", "run_builtin", "Progress"]
+__all__ = ["ScenarioKind", "KINDS", "get_kind", "all_kinds", "kind_app", "kind_schema", "load_scenario", "validate",
+           "builtin_dir", "builtin_names", "run_builtin", "Progress"]
 
 Progress = Callable[[float], None]
 
@@ -110,6 +110,20 @@ def all_kinds() -> list[ScenarioKind]:
     return [get_kind(n) for n in KINDS]
 
 
+def kind_schema(name: str) -> type:
+    """The scenario model of kind ``name``.  When the kind's registry module sits in a package whose module
+    ``schema`` sets ``SCHEMA`` (every built-in kind), that module alone is imported: validating a scenario
+    needs no runner, rows or figures.  Otherwise (e.g. a kind in a single module) it is ``KIND.schema``.
+    Either way it is the kind's own ``KIND.schema`` (tests/test_registry_apps.py)."""
+    module = _registry_module(name)
+    package = module.rpartition(".")[0]
+    if package and importlib.util.find_spec(package + ".schema") is not None:
+        schema = getattr(importlib.import_module(package + ".schema"), "SCHEMA", None)
+        if schema is not None:
+            return schema
+    return get_kind(name).schema
+
+
 def kind_app(name: str):
     """The typer sub-app of kind ``name`` (``uavgames <name> ...``), or None: the ``app`` of the module ``cli``
     beside the kind's registry module, imported without the rest of the kind (so the command line starts
@@ -136,7 +150,7 @@ def validate(data: dict, source: str = "<dict>", overrides: list[str] | None = N
     if not isinstance(name, str) or name not in KINDS:
         raise ScenarioError(f"scenario {source!r}: field 'kind': unknown kind {name!r}; choose one of "
                             f"{', '.join(KINDS)}")
-    return validate_model(get_kind(name).schema, data, source)
+    return validate_model(kind_schema(name), data, source)
 
 
 def load_scenario(source: str | Path, overrides: list[str] | None = None):

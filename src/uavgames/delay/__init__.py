@@ -72,26 +72,39 @@ change one, set it on the module that defines it.
 
 from __future__ import annotations
 
-from uavgames.delay._common import validate_tau
-from uavgames.delay.frequency import BetaMaxResult, SupRhoResult, beta_max_delay_independent, sup_rho
-from uavgames.delay.lmi import LmiResult, lmi_corrected, lmi_corrected_tau_max, lmi_seed
-from uavgames.delay.margin import MARGINAL_MODULUS, DelayMarginResult, delay_margin
-from uavgames.delay.roots import (
-    MAX_COLLOCATION_SIZE,
-    RootsResult,
-    characteristic_matrix,
-    characteristic_roots,
-    rightmost_roots,
-)
-from uavgames.delay.simulate import MAX_STEPS, DDEResult, simulate_dde
-from uavgames.delay.stability import (
-    AXIS_RTOL,
-    Stability,
-    StabilityResult,
-    axis_tolerance,
-    classify_abscissa,
-    stability_at,
-)
+from uavgames.core.lazy import lazy_exports
+
+#: public name -> module (imported on first use: importing the package, e.g. for one of its modules, stays light)
+_WHERE = {
+    "validate_tau": "uavgames.delay._common",
+    "BetaMaxResult": "uavgames.delay.frequency",
+    "SupRhoResult": "uavgames.delay.frequency",
+    "beta_max_delay_independent": "uavgames.delay.frequency",
+    "sup_rho": "uavgames.delay.frequency",
+    "LmiResult": "uavgames.delay.lmi",
+    "lmi_corrected": "uavgames.delay.lmi",
+    "lmi_corrected_tau_max": "uavgames.delay.lmi",
+    "lmi_seed": "uavgames.delay.lmi",
+    "MARGINAL_MODULUS": "uavgames.delay.margin",
+    "DelayMarginResult": "uavgames.delay.margin",
+    "delay_margin": "uavgames.delay.margin",
+    "MAX_COLLOCATION_SIZE": "uavgames.delay.roots",
+    "RootsResult": "uavgames.delay.roots",
+    "characteristic_matrix": "uavgames.delay.roots",
+    "characteristic_roots": "uavgames.delay.roots",
+    "rightmost_roots": "uavgames.delay.roots",
+    "MAX_STEPS": "uavgames.delay.simulate",
+    "DDEResult": "uavgames.delay.simulate",
+    "simulate_dde": "uavgames.delay.simulate",
+    "AXIS_RTOL": "uavgames.delay.stability",
+    "Stability": "uavgames.delay.stability",
+    "StabilityResult": "uavgames.delay.stability",
+    "axis_tolerance": "uavgames.delay.stability",
+    "classify_abscissa": "uavgames.delay.stability",
+    "stability_at": "uavgames.delay.stability",
+}
+
+__getattr__, __dir__ = lazy_exports(__name__, _WHERE)
 
 __all__ = [
     "validate_tau",

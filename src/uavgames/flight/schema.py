@@ -68,3 +68,6 @@ class FlightScenario(ScenarioHeader):
                           seed=f.seed, gcs=None if f.gcs is None else parse_address(f.gcs, "flight.gcs"),
                           connect=tuple(parse_address(a, "flight.connect") for a in f.connect),
                           mocap_port=f.mocap_port, out_dir=out_dir)
+
+
+SCHEMA = FlightScenario  #: the scenario model of kind ``flight`` (read by ``core.registry.kind_schema``)

@@ -131,3 +131,6 @@ class FormationScenario(ScenarioHeader):
     def to_domain(self) -> BuiltFormation:
         """Vehicle stack, graph, formation, law (links) and initial states."""
         return build_formation(self)
+
+
+SCHEMA = FormationScenario  #: the scenario model of kind ``formation`` (read by ``core.registry.kind_schema``)

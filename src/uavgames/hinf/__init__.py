@@ -16,7 +16,7 @@ Critical attenuation levels: :func:`critical_levels`, :func:`gamma_star_gare`,
 :func:`gamma_star_sufficient`.  See docs/chapter4.md and docs/seed-notes.md.
 """
 
-import importlib
+from uavgames.core.lazy import lazy_exports
 
 #: public name -> module (imported on first use: ``import uavgames.hinf`` stays light, so does every
 #: command line that does not run a design)
@@ -66,13 +66,4 @@ __all__ = [
 ]
 
 
-def __getattr__(name: str):
-    if name in _WHERE:
-        value = getattr(importlib.import_module(_WHERE[name]), name)
-        globals()[name] = value
-        return value
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(__all__))
+__getattr__, __dir__ = lazy_exports(__name__, _WHERE)

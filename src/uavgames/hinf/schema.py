@@ -9,7 +9,6 @@ from typing import Annotated, Literal, Optional
 from pydantic import Field, model_validator
 
 from uavgames.core.schema import Int, Matrix, Model, NonNegInt, PosFloat, PosInt, ScenarioHeader
-from uavgames.hinf.learning import min_data_groups
 
 __all__ = ["HinfScenario", "F16Study", "LearningConfig", "AlgorithmConfig", "PlantFile"]
 
@@ -33,6 +32,8 @@ class LearningConfig(Model):
 
     def groups_for(self, n: int, m: int, p: int) -> int:
         """``n_groups`` or, when unset, twice the minimum n(n+1)/2 + np + nm (Remark 15)."""
+        from uavgames.hinf.learning import min_data_groups  # (validating a scenario loads no learner)
+
         return int(self.n_groups) if self.n_groups is not None else 2 * min_data_groups(n, m, p)
 
 
@@ -89,3 +90,6 @@ class HinfScenario(ScenarioHeader):
 
     def to_domain(self) -> F16Study:
         return F16Study(t_final=self.t_final, dt=self.dt, seed=self.seed)
+
+
+SCHEMA = HinfScenario  #: the scenario model of kind ``hinf`` (read by ``core.registry.kind_schema``)

@@ -136,3 +136,6 @@ class PursuitScenario(ScenarioHeader):
         return BuiltGame(game, np.array(self.players.pursuer.position, float), np.array(self.players.evader.position,
                          float), g.capture_radius, g.evader, g.dynamics, g.policy, g.irl, self.sim.dt,
                          self.sim.t_final, self.sim.sample_every)
+
+
+SCHEMA = PursuitScenario  #: the scenario model of kind ``pursuit`` (read by ``core.registry.kind_schema``)

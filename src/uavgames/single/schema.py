@@ -132,3 +132,6 @@ class SingleScenario(ScenarioHeader):
     def to_domain(self) -> Built:
         """Vehicle, gains, PID, trajectory, reference, initial state and :class:`SimConfig`."""
         return build(self)
+
+
+SCHEMA = SingleScenario  #: the scenario model of kind ``single`` (read by ``core.registry.kind_schema``)
