@@ -119,6 +119,37 @@ def _samples(path: Path) -> list[int]:
     return [m.log_time for _s, ch, m in iter_recovered(path) if ch.topic == "/uav0/pose"]
 
 
+def _chunk_ends(data: bytes) -> list[tuple[int, int]]:
+    """``(end offset, last /uav0/pose log time)`` of each chunk with a pose in a log's bytes, in file order, in one
+    pass (mcap's StreamReader; a killed log ends at its first cut record).  A prefix of ``size`` bytes holds
+    the chunks that end at or before ``size``: what :func:`iter_recovered` reads from it (checked below on
+    two prefixes), without decoding the file once per prefix."""
+    import io
+    import struct
+
+    from mcap.exceptions import EndOfFile, McapError
+    from mcap.records import Channel, Chunk, Message
+    from mcap.stream_reader import StreamReader, breakup_chunk
+
+    bio, pose_ids, out = io.BytesIO(data), set(), []
+    try:
+        for rec in StreamReader(bio, emit_chunks=True).records:
+            if isinstance(rec, Channel) and rec.topic == "/uav0/pose":
+                pose_ids.add(rec.id)
+            elif isinstance(rec, Chunk):
+                end, last = bio.tell(), None
+                for r in breakup_chunk(rec, validate_crc=True):
+                    if isinstance(r, Channel) and r.topic == "/uav0/pose":
+                        pose_ids.add(r.id)
+                    elif isinstance(r, Message) and r.channel_id in pose_ids:
+                        last = r.log_time
+                if last is not None:
+                    out.append((end, last))
+    except (EndOfFile, McapError, struct.error):  # the record the writer was writing when it was killed
+        pass
+    return out
+
+
 def _check_contiguous(times: list[int], control_dt: float = 0.002) -> None:
     k = np.arange(len(times))
     np.testing.assert_array_equal(np.asarray(times), np.rint(k * control_dt * 1e9).astype(np.int64))
@@ -306,12 +337,20 @@ def test_kill_9_loses_at_most_the_last_second(tmp_path, capsys):
     counts = read_mcap_summary(log)
     assert set(counts.values()) == {len(times)} and "/run/summary" not in counts
     # what was on disk at each observed size (the file only grows): a flush at least once a second
+    chunks = _chunk_ends(data)
+    assert chunks[-1][1] == times[-1]
+
+    def last_at(size: int) -> int | None:
+        return next((t for end, t in reversed(chunks) if end <= size), None)
+
+    for wall, size in (sizes[0], sizes[-1]):  # the chunk map is what the recovering reader gets from a prefix
+        (tmp_path / "prefix.mcap").write_bytes(data[:size])
+        assert (_samples(tmp_path / "prefix.mcap") or [None])[-1] == last_at(size), size
     seen = []
     for wall, size in sizes:
-        (tmp_path / "prefix.mcap").write_bytes(data[:size])
-        last = _samples(tmp_path / "prefix.mcap")
-        if last and (not seen or last[-1] > seen[-1][1]):
-            seen.append((wall, last[-1]))
+        last = last_at(size)
+        if last is not None and (not seen or last > seen[-1][1]):
+            seen.append((wall, last))
     walls = np.array([w for w, _ in seen] + [t_kill])
     assert len(seen) >= 3 and np.max(np.diff(walls)) < guard.FLUSH_SECONDS + 0.6, np.diff(walls)
     assert times[-1] >= seen[-1][1]
