@@ -54,10 +54,9 @@ def test_capture_time_agrees_with_an_independent_integration():
     """The run's capture time against solve_ivp of delta' = v_p*(delta) - v_e*(delta) with a terminal event."""
     r = run(load_scenario("pe-5-4", ["sim.dt=0.001"]))
     b = r.config.to_domain()
-    pol_p, pol_e = r.value.policies()
-
     def f(_t, d):
-        return (pol_p(d[None]) - pol_e(d[None]))[0]
+        v_p, v_e = r.value.velocities(d[None])
+        return (v_p - v_e)[0]
 
     def hit(_t, d):
         return np.linalg.norm(d) - b.capture_radius

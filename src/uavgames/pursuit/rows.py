@@ -44,8 +44,9 @@ def row_lemma3() -> Row:
     d0 = rng.uniform(-3.0, 3.0, size=(LEMMA3_STARTS, g.n))
     d0 = d0[np.linalg.norm(d0, axis=1) > 2 * b.capture_radius]
     d0 = np.vstack([(b.xi_p0 - b.xi_e0)[None], d0])
-    pol_p, pol_e = r.value.policies()
-    sims = simulate_kinematic(d0, pol_p, pol_e, b.dt, 60.0, capture_radius=b.capture_radius, sample_every=10**6)
+    # the joint Nash policy: one gradient solve per stage for both players
+    sims = simulate_kinematic(d0, r.value.velocities, None, b.dt, 60.0, capture_radius=b.capture_radius,
+                              sample_every=10**6)
     bound = lemma3_bound(d0, g.lam_p, g.lam_e, g.q, g.r_p, g.r_e, b.capture_radius)
     held = sims.captured & (sims.t_capture <= bound.t_bound)
     slack = float(np.min(bound.t_bound[sims.captured] - sims.t_capture[sims.captured]))

@@ -117,9 +117,10 @@ def run(scn, progress: Progress | None = None) -> PursuitRun:
         g = simulate_rigid(ev, b.xi_p0[None], b.xi_e0[None], dt=b.dt, t_final=b.t_final,
                            capture_radius=b.capture_radius, evader_velocity=v_e)
     else:
-        pol_p, pol_e = ev.policies()
         if b.evader == "flee":
-            pol_e = flee_policy(b.xi_p0, b.xi_e0, b.game.lam_e)
+            pol_p, pol_e = ev.policies()[0], flee_policy(b.xi_p0, b.xi_e0, b.game.lam_e)
+        else:  # both Nash: one joint policy, one gradient solve per stage (the same numbers as the pair)
+            pol_p, pol_e = ev.velocities, None
         g = simulate_kinematic((b.xi_p0[None], b.xi_e0[None]), pol_p, pol_e, b.dt, b.t_final,
                                capture_radius=b.capture_radius)
     bound = None
