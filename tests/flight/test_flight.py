@@ -20,18 +20,12 @@ import pytest
 
 from uavgames.flight.link import MavSocket, mavlink
 from uavgames.io.mcaplog import iter_recovered
+from flight_checks import FORMATION_RMS_BOUND_HEAVY, check_nominal
 
 pytestmark = pytest.mark.cpu_exclusive  # alone on the machine: see tests/conftest.py
 
 TIME_SCALE = 1.5
 PATH_S = 14.0  #: the circle starts ramping 10 s after take-off; the path ends 14 s after it
-#: [m], followers' rms formation error along TRACK_PATH (measured at TIME_SCALE 1.5 on 2 cores: 0.07-0.15 /
-#: 0.16-0.42 / 0.33-0.56 m for followers 1 / 2 / 3 from 0 % to 30 % loss with 50 ms jitter)
-FORMATION_RMS_BOUND = 0.4
-FORMATION_RMS_BOUND_HEAVY = 0.8
-EXPECTED = ["TAKEOFF", "HOVER", "TRACK_PATH", "SAFE_LAND", "IDLE"]
-
-
 def _args(tmp_path: Path, *extra: str) -> list[str]:
     return [sys.executable, "-m", "uavgames.cli", "fly", "formation-directed", "--json", "--quiet",
             "--out", str(tmp_path), "--time-scale", str(TIME_SCALE), "--set", f"sim.t_final={PATH_S}", *extra]
@@ -43,40 +37,13 @@ def _fly(tmp_path: Path, *extra: str, timeout: float = 120.0) -> dict:
     return json.loads(res.stdout)
 
 
-def _check_nominal(out: dict, bound: float | None = FORMATION_RMS_BOUND) -> None:
-    # every vehicle's whole timeline and failsafes in the message: a failsafe of one vehicle shows in
-    # the others' timelines (the formation policy holds them), so one vehicle alone does not say why
-    story = [(v.get("name"), v["final_state"], v["failsafes"],
-              [(round(tr["t_s"], 3), tr["to"], tr["reason"]) for tr in v["timeline"]]) for v in out["vehicles"]]
-    assert out["exit_reason"] == "landed", (out["exit_reason"], story)
-    for v in out["vehicles"]:
-        assert v["final_state"] == "IDLE", story
-        assert [tr["to"] for tr in v["timeline"]] == EXPECTED, story
-        assert v["failsafes"] == [], story
-        track = next(tr["t_s"] for tr in v["timeline"] if tr["to"] == "TRACK_PATH")
-        start = next(tr["t_s"] for tr in v["timeline"] if tr["to"] == "TAKEOFF")
-        # TRACK_PATH 10 s after take-off: at the first tick at or after it (a loaded machine skips ticks)
-        assert 10.0 - 1e-9 <= track - start <= 10.25
-        link = v["link"]
-        assert link["setpoints_sent"] > 1000 and link["mocap_received"] > 500 and link["telemetry_received"] > 100
-    followers = out["vehicles"][1:]
-    assert bound is None or all(v["formation_rms_error_m"] < bound for v in followers), \
-        [v["formation_rms_error_m"] for v in followers]
-
-
-@pytest.mark.parametrize("loss", [0.0, 0.1])
-def test_directed_formation_flies_and_lands(tmp_path, loss):
-    out = _fly(tmp_path, "--loss", str(loss), "--seed", "1")
-    _check_nominal(out)
+def test_directed_formation_flies_and_lands(tmp_path):
+    """At 0 % loss (10 %: the reproduce row's flight, checked the same way in test_kind.py)."""
+    out = _fly(tmp_path, "--loss", "0", "--seed", "1")
+    check_nominal(out)
     for v in out["vehicles"]:
         link = v["link"]
-        if loss == 0:
-            assert link["setpoints_lost"] == 0 and link["vehicle_rx_rejected"] == 0
-        else:
-            assert link["counters_final"], link  # the vehicle's counters after its last set point
-            lost = link["setpoints_lost"] / link["setpoints_sent"]
-            assert 0.05 < lost < 0.15, link  # the relay's Bernoulli 10 %
-            assert link["relay_command"]["down"]["dropped"] > 0
+        assert link["setpoints_lost"] == 0 and link["vehicle_rx_rejected"] == 0
     assert Path(out["log"]).exists()
     topics = {ch.topic for _, ch, _ in iter_recovered(out["log"])}
     assert {"/fsm/transition", "/link/stats", "/run/summary"} <= topics
@@ -84,7 +51,7 @@ def test_directed_formation_flies_and_lands(tmp_path, loss):
 
 def test_heavy_loss_and_jitter_without_false_failsafe(tmp_path):
     out = _fly(tmp_path, "--loss", "0.3", "--jitter-ms", "50", "--seed", "2")
-    _check_nominal(out, FORMATION_RMS_BOUND_HEAVY)
+    check_nominal(out, FORMATION_RMS_BOUND_HEAVY)
 
 
 def _gcs_flight(tmp_path, gcs: MavSocket):
@@ -317,7 +284,7 @@ def test_connect_to_running_vehicles_and_fuzz_the_master(tmp_path):
     out = json.loads(stdout)
     # parsing 20,000 junk datagrams a second costs the master CPU: on a loaded 2-core machine the formation
     # error grows (follower 3's rms 0.5-1.1 m measured), so only the flight's course is asserted here
-    _check_nominal(out, None)
+    check_nominal(out, None)
     # every datagram was rejected by the parser or, when the loaded master was behind, dropped by the kernel
     # at the full receive buffer (the kernel's count also holds the real poses dropped then); none was accepted
     rejected = out["master_sockets"]["mocap"]["rejected"]
@@ -353,7 +320,7 @@ def test_fuzz_every_master_port_during_a_flight(tmp_path):
         gcs.close()
     assert proc.returncode == 0, stderr[-2000:]
     out = json.loads(stdout)
-    _check_nominal(out, None)  # the flood's CPU shows in the formation error (rms up to 5 m measured under load)
+    check_nominal(out, None)  # the flood's CPU shows in the formation error (rms up to 5 m measured under load)
     for name in ("command", "mocap", "gcs"):
         rejected = out["master_sockets"][name]["rejected"]
         assert rejected <= FUZZ_PER_PORT <= rejected + drops[name], (name, rejected, drops)

@@ -7,12 +7,17 @@ import json
 import pytest
 from typer.testing import CliRunner
 
+from flight_checks import check_nominal
 from uavgames.cli import app
+from uavgames.core.registry import run_builtin
 from uavgames.core.verdict import HOLDS
 from uavgames.flight.rows import ROWS
 from uavgames.io.mcaplog import iter_recovered
 
 runner = CliRunner()
+#: [m], followers' rms formation error on the row's 20 s path at 10 % loss (more of the circle than the 14 s
+#: path of test_flight.py: follower 3 measured 0.53 m alone on 2 cores, 0.56 m beside another test)
+ROW_RMS_BOUND = 0.8
 
 
 @pytest.mark.cpu_exclusive  # a real-time flight: alone on the machine (tests/conftest.py)
@@ -20,6 +25,16 @@ def test_the_reproduce_row_flies_at_ten_percent_loss():
     row = ROWS["flight-loss-10"]()
     assert row.verdict is HOLDS, row.ours
     assert "4 vehicles" in row.ours and "0 failsafe events" in row.ours
+    flight = run_builtin(row.scenario)  # the row's own flight (cached): the course of every nominal flight
+    assert flight.config.flight.loss == 0.1
+    out = flight.report.to_dict()
+    check_nominal(out, ROW_RMS_BOUND)
+    for v in out["vehicles"]:
+        link = v["link"]
+        assert link["counters_final"], link  # the vehicle's counters after its last set point
+        lost = link["setpoints_lost"] / link["setpoints_sent"]
+        assert 0.05 < lost < 0.15, link  # the relay's Bernoulli 10 %
+        assert link["relay_command"]["down"]["dropped"] > 0
 
 
 @pytest.mark.cpu_exclusive
