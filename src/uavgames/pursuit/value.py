@@ -44,6 +44,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from uavgames.core.arrays import readonly
 from uavgames.errors import ConvergenceError, GameError, NotFiniteError
+from uavgames.pursuit._root import newton_roots, newton_starts
 from uavgames.pursuit.game import PursuitGame, log_cosh
 
 __all__ = [
@@ -218,15 +219,13 @@ class ExactValue:
         """``|p| >= 0`` with ``G(|p|) = c`` for ``c = q delta^2 >= 0``."""
         g = self.game
         out = np.zeros_like(c)
-        equal = np.broadcast_to(g.r_p == g.r_e, c.shape)
-        if np.any(equal):
-            r = np.broadcast_to(g.r_p, c.shape)
-            out = np.where(equal, 2.0 * r * _inverse_log_cosh(c / (2.0 * r * (g.lam_p - g.lam_e))), 0.0)
-        todo = (~equal) & (c > 0.0)
-        if np.any(todo):
-            rp = np.broadcast_to(g.r_p, c.shape)[todo]
-            re = np.broadcast_to(g.r_e, c.shape)[todo]
-            out[todo] = _newton_root(c[todo], g.lam_p, g.lam_e, rp, re)
+        rp, re = np.broadcast_to(g.r_p, c.shape), np.broadcast_to(g.r_e, c.shape)
+        equal = rp == re
+        if equal.any():
+            out = np.where(equal, 2.0 * rp * _inverse_log_cosh(c / (2.0 * rp * (g.lam_p - g.lam_e))), 0.0)
+        todo = ~equal & (c > 0.0)
+        if todo.any():
+            out[todo] = _newton_root(c[todo], g.lam_p, g.lam_e, rp[todo], re[todo])
         return out
 
     def gradient(self, delta: ArrayLike) -> NDArray:
@@ -295,65 +294,46 @@ class ExactValue:
         return (lambda d: self.velocities(d)[0]), (lambda d: self.velocities(d)[1])
 
 
+def _flat(x, shape) -> NDArray:
+    """``x`` broadcast to ``shape`` as a contiguous 1-D float array (the compiled kernels' argument)."""
+    a = np.asarray(x, dtype=float)
+    return np.ascontiguousarray(a if a.shape == shape else np.broadcast_to(a, shape)).ravel()
+
+
 def _newton_start(c: NDArray, lam_p: float, lam_e: float, rp: NDArray, re: NDArray) -> NDArray:
     """The start of :func:`_newton_root`: whichever of ``sqrt(c / c2)`` and ``(c - beta) / (lam_p - lam_e)``
     (the roots of the small- and the large-``p`` asymptotes ``c2 p^2`` and ``(lam_p - lam_e) p + beta`` of
-    ``G``, from ``log cosh x ~ x^2 / 2`` and ``~ |x| - log 2``) has the smaller residual ``|G - c|``."""
-    ap, ae = 0.5 / rp, 0.5 / re
-    wp, we = 2.0 * rp * lam_p, 2.0 * re * lam_e
-    c2 = (lam_p / rp - lam_e / re) / 4.0
-    beta = -np.log(2.0) * (wp - we)
-    small, large = np.sqrt(c / c2), np.maximum((c - beta) / (lam_p - lam_e), 0.0)
-
-    def residual(x):
-        return np.abs(wp * log_cosh(ap * x) - we * log_cosh(ae * x) - c)
-
-    return np.where(residual(small) <= residual(large), small, large)
+    ``G``, from ``log cosh x ~ x^2 / 2`` and ``~ |x| - log 2``) has the smaller residual ``|G - c|``
+    (compiled: :func:`uavgames.pursuit._root.newton_start`)."""
+    c = np.asarray(c, dtype=float)
+    out = np.empty(c.size)
+    newton_starts(_flat(c, c.shape), float(lam_p), float(lam_e), _flat(rp, c.shape), _flat(re, c.shape), out)
+    return out.reshape(c.shape)
 
 
 def _newton_root(c: NDArray, lam_p: float, lam_e: float, rp: NDArray, re: NDArray,
                  p0: NDArray | None = None) -> NDArray:
-    """Vectorised safeguarded Newton for ``G(p) = c > 0``, ``p > 0`` (``G`` increasing there).
+    """Safeguarded Newton for ``G(p) = c > 0``, ``p > 0`` (``G`` increasing there), element by element
+    (compiled: :func:`uavgames.pursuit._root.newton_roots`; ``rp``, ``re``, ``p0`` broadcast to ``c``).
 
     Starts from :func:`_newton_start` (or ``p0 > 0``, for tests of the safeguard), keeps a bracket
-    ``G(lo) < c <= G(hi)`` and bisects whenever a Newton step leaves it; stops at the rounding level
-    of ``G`` (a few ulps in ``p``).  From that start it takes at most 7 steps and never leaves the
-    bracket (measured over ``c`` in ``[1e-12, 1e8]`` and 308 games: the bisection is a safeguard that
-    start never needs; the start ``max`` of the two, used before, halved a far start for up to 25
-    steps when ``c`` is small and ``beta < 0``).
+    ``G(lo) < c <= G(hi)`` (doubling ``hi`` until ``G(hi) >= c``) and bisects whenever a Newton step
+    leaves it; stops at the rounding level of ``G`` (a few ulps in ``p``: ``|G - c| <= 16 eps (c +
+    term_p)``, a step below ``4 eps p`` or a bracket below ``4 eps hi``), at most :data:`_MAX_NEWTON`
+    steps.  From that start it takes at most 7 steps and never leaves the bracket (measured over ``c``
+    in ``[1e-12, 1e8]`` and 308 games: the bisection is a safeguard that start never needs; the start
+    ``max`` of the two, used before, halved a far start for up to 25 steps when ``c`` is small and
+    ``beta < 0``).
     """
-    ap, ae = 0.5 / rp, 0.5 / re
-    wp, we = 2.0 * rp * lam_p, 2.0 * re * lam_e
-    p = _newton_start(c, lam_p, lam_e, rp, re) if p0 is None else np.broadcast_to(np.asarray(p0, float), c.shape)
-    lo, hi = np.zeros_like(c), p.copy()
-    for _ in range(2100):  # bracket: G(hi) >= c
-        short = wp * log_cosh(ap * hi) - we * log_cosh(ae * hi) < c
-        if not short.any():
-            break
-        lo = np.where(short, hi, lo)
-        hi = np.where(short, 2.0 * hi, hi)
-    p = np.clip(p, lo, hi)
-    done = np.zeros(c.shape, dtype=bool)
-    tol = 4.0 * np.finfo(float).eps
-    for _ in range(_MAX_NEWTON):
-        term_p = wp * log_cosh(ap * p)
-        f = term_p - we * log_cosh(ae * p) - c
-        lo = np.where(f < 0.0, p, lo)
-        hi = np.where(f > 0.0, p, hi)
-        slope = lam_p * np.tanh(ap * p) - lam_e * np.tanh(ae * p)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            new = p - f / slope
-        bad = ~np.isfinite(new) | (new < lo) | (new > hi)
-        new = np.where(bad, 0.5 * (lo + hi), new)
-        # 16 eps, not 4: G = term_p - term_e cancels, so f carries rounding noise of a few eps of the
-        # terms, and Newton can flip between two neighbouring floats on either side (seen: r_e < r_p,
-        # q delta^2 ~ 1e-2); p is then as exact as G can be evaluated
-        done |= (np.abs(f) <= 4.0 * tol * (c + term_p)) | (np.abs(new - p) <= tol * new) | (hi - lo <= tol * hi)
-        if done.all():
-            return p
-        p = np.where(done, p, new)
-    raise ConvergenceError(f"the scalar HJI root did not converge in {_MAX_NEWTON} safeguarded Newton steps "
-                           f"(largest q delta^2 = {np.max(c):.6g}); this is a bug, please report it")
+    c = np.asarray(c, dtype=float)
+    p0 = np.zeros(c.shape) if p0 is None else p0
+    out = np.empty(c.size)
+    failed = newton_roots(_flat(c, c.shape), float(lam_p), float(lam_e), _flat(rp, c.shape), _flat(re, c.shape),
+                          _flat(p0, c.shape), int(_MAX_NEWTON), out)
+    if failed:
+        raise ConvergenceError(f"the scalar HJI root did not converge in {_MAX_NEWTON} safeguarded Newton steps "
+                               f"(largest q delta^2 = {np.max(c):.6g}); this is a bug, please report it")
+    return out.reshape(c.shape)
 
 
 def exact_value_gradient(delta: ArrayLike, lam_p: float, lam_e: float, Q: ArrayLike, R_p: ArrayLike,
