@@ -69,6 +69,21 @@ def test_newton_of_a_vector_of_mixed_weights(monkeypatch):
     np.testing.assert_allclose(got, ref, rtol=1e-13)
 
 
+def test_a_root_not_converged_in_the_step_budget_is_a_named_error(monkeypatch):
+    """The compiled loop counts the elements that used up ``_MAX_NEWTON`` steps (read at call time): one
+    such element among converged ones is a ConvergenceError, never a silently returned iterate."""
+    from uavgames.errors import ConvergenceError
+
+    lp, le, rp, re = GAMES[0]
+    c = np.array([3.0, 40.0, 1e-4])
+    full = _newton(c, lp, le, rp, re)
+    monkeypatch.setattr(value_module, "_MAX_NEWTON", 1)  # from the asymptote start no root is exact at step 1
+    with pytest.raises(ConvergenceError, match="did not converge in 1 safeguarded Newton steps"):
+        _newton(c, lp, le, rp, re)
+    monkeypatch.setattr(value_module, "_MAX_NEWTON", 7)
+    np.testing.assert_array_equal(_newton(c, lp, le, rp, re), full)
+
+
 def _quad_sqrt_g(P: float, lp, le, rp, re, h: float) -> float:
     """int_0^P sqrt(G) by quad, in pieces of the panel width (each piece smooth and short)."""
     f = lambda x: np.sqrt(max(float(hji_scalar(x, lp, le, rp, re)), 0.0))  # noqa: E731
