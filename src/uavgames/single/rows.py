@@ -13,6 +13,7 @@ from uavgames.core.registry import load_scenario, run_builtin
 from uavgames.core.verdict import DIFFERS, Row, verdict
 from uavgames.models.layout import N_STATE, POS, VEL
 from uavgames.models.quadrotor import QuadrotorParams, rotor_wrench
+from uavgames.sim.fast import simulate_fast
 from uavgames.sim.quadsim import OffsetReference, SimConfig, simulate
 from uavgames.sim.result import ExitReason
 from uavgames.single.run import run
@@ -94,8 +95,11 @@ def row_step_region() -> Row:
     ref = OffsetReference(Hover((0.0, 0.0, 1.0)), np.zeros((steps.size, 3)))
     p, g = QuadrotorParams(), BacksteppingGains()
     out = {}
+    # F = F_d runs compiled (sim.fast: the reference's numbers to ~1e-12); the PID loop's large steps fail (f_zd
+    # <= 0), and sim.fast answers a failed stop_on="all" run with the numpy reference anyway, so it runs there
+    engines = {"pid": simulate, "ideal": simulate_fast}
     for loop in ("pid", "ideal"):
-        res = simulate(p, g, AttitudePID(), ref, x0, SimConfig(t_final=20.0, inner_loop=loop, stop_on="all"))
+        res = engines[loop](p, g, AttitudePID(), ref, x0, SimConfig(t_final=20.0, inner_loop=loop, stop_on="all"))
         err = np.linalg.norm(res.position_error[-1], axis=-1)
         out[loop] = (res.agent_exit == ExitReason.FINISHED.value) & (err < 1e-2 * steps)
     ok_pid, ok_ideal = out["pid"], out["ideal"]
