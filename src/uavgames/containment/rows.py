@@ -28,10 +28,11 @@ def _summary() -> dict:
     return design_summary(load_scenario(SCENARIO).design_domain())
 
 
-def simulated_l2_gain(d, t_final: float = 400.0, dt: float = 0.01, output: str = "xi") -> tuple[float, float]:
+def simulated_l2_gain(d, t_final: float = 200.0, dt: float = 0.01, output: str = "xi") -> tuple[float, float]:
     """The L2 gain measured in a simulation: the LTI followers (5.55) driven from rest by the worst-case
     input of the computed norm (a sinusoid at the peak frequency along the top singular vector of
-    ``G(j w_peak)``), ``(int z'z / int w'w)^1/2`` over the last half of the run, with ``z`` the
+    ``G(j w_peak)``), ``(int z'z / int w'w)^1/2`` over the last half of the run (cut to whole periods of the
+    input), with ``z`` the
     containment errors ``xi / ||C'C||^1/2`` (``output="xi"``) or every follower's cost output
     ``[Q_i^1/2 delta_i; (R_i / (c_i lambda_i))^1/2 u_i]`` built from the simulated states and inputs
     (``output="cost"``).  Returns ``(measured, peak frequency)``."""
@@ -57,7 +58,14 @@ def simulated_l2_gain(d, t_final: float = 400.0, dt: float = 0.01, output: str =
     tr = simulate(d, leaders, np.zeros((N, 3)),
                   SimSettings(t_final=t_final, dt=dt, control_dt=dt, sample_dt=dt, dynamics="lti", worst_case=False),
                   _params(), w_ext=w_ext)
-    half = tr.t >= t_final / 2
+    # the second half of the run, cut to a whole number of periods of the input: a partial period biases the
+    # energy ratio of a sinusoid by up to its share of the window (3.39 / 3.49 / 3.44 for the cost output at
+    # 100 / 200 / 400 s over plain halves, against 3.4495 computed; 3.4503 at each with whole periods).  At
+    # 200 s the transient is gone: xi's gain is 7.7e-8 from the computed one (1.6e-4 at 100 s)
+    window = t_final / 2
+    if w_pk > 0.0 and window * w_pk >= 2.0 * np.pi:
+        window = np.floor(window * w_pk / (2.0 * np.pi)) * 2.0 * np.pi / w_pk
+    half = tr.t >= t_final - window - 1e-9
     if output == "xi":
         z = tr.xi[half] / np.sqrt(np.linalg.norm(d.plant.C.T @ d.plant.C, 2))
         energy = float(np.sum(z**2))
