@@ -81,6 +81,7 @@ def test_no_chapter_imports_dynamically():
         "import uavgames\n"
         "base = sorted(m for m in sys.modules if m.startswith('uavgames'))\n"
         "import uavgames.delay\n"
+        "[getattr(uavgames.delay, n) for n in uavgames.delay.__all__]  # every lazy export's module loaded\n"
         "print(json.dumps({'base': base, 'all': sorted(m for m in sys.modules if m.startswith('uavgames'))}))\n"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
@@ -88,7 +89,7 @@ def test_no_chapter_imports_dynamically():
     mods = json.loads(out.stdout.strip().splitlines()[-1])
     # the check is meaningful only if importing uavgames alone loads no chapter package
     assert not [m for m in mods["base"] if _under(m, FORBIDDEN)], mods["base"]
-    assert "uavgames.delay" in mods["all"]
+    assert {"uavgames.delay", "uavgames.delay.margin", "uavgames.delay.lmi"} <= set(mods["all"])
     bad = [m for m in mods["all"] if _under(m, FORBIDDEN)]
     assert not bad, f"import uavgames.delay loads {bad}"
     other = [m for m in mods["all"] if not _under(m, ALLOWED)]

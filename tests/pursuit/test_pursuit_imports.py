@@ -55,7 +55,10 @@ def test_no_module_of_the_package_imports_a_chapter_2_or_4_package():
 
 
 def test_fresh_interpreter_loads_only_the_game_core():
-    code = "import sys, json, uavgames.pursuit; print(json.dumps(sorted(m for m in sys.modules if m.startswith('uavgames'))))"
+    # every lazy export resolved, so that each module behind the package's names is loaded and checked
+    code = ("import sys, json, uavgames.pursuit as p; [getattr(p, n) for n in p.__all__]; "
+            "print(json.dumps(sorted(m for m in sys.modules if m.startswith('uavgames'))))")
     out = subprocess.run([sys.executable, "-c", code], check=True, capture_output=True, text=True).stdout
     loaded = json.loads(out)
+    assert {"uavgames.pursuit.game", "uavgames.pursuit.value", "uavgames.pursuit.kinematic"} <= set(loaded), loaded
     assert all(_allowed(m) for m in loaded), loaded

@@ -145,8 +145,8 @@ def _chunk_ends(data: bytes) -> list[tuple[int, int]]:
                         last = r.log_time
                 if last is not None:
                     out.append((end, last))
-    except (EndOfFile, McapError, struct.error):  # the record the writer was writing when it was killed
-        pass
+    except (EndOfFile, McapError, struct.error, ValueError, *mcaplog._DECOMPRESSION_ERRORS):  # iter_recovered's
+        pass  # stops: the record the writer was writing when it was killed
     return out
 
 

@@ -10,7 +10,8 @@ A package ``__init__`` that re-exports names from its modules writes::
     __all__ = sorted(_WHERE)
 
 The first access imports the module and caches the value in the package's namespace, so later reads are
-plain attribute reads and ``from uavgames.package import name`` works as before.
+plain attribute reads and ``from uavgames.package import name`` works as before.  A re-exported constant is
+therefore a copy taken at its first read: to change one, set it on the module that defines it.
 """
 
 from __future__ import annotations
