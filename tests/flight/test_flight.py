@@ -2,8 +2,9 @@
 over loopback UDP.  The directed formation (2.59) flies take-off, hover, circle tracking and SafeLand;
 flight time runs ``TIME_SCALE`` times wall time so a test takes seconds, not minutes.
 
-Bounds are measured, not tuned: at 0 % loss the followers' formation rms error along the path is
-measured below; FORMATION_RMS_BOUND leaves room for a loaded 2-core machine.
+Bounds are measured, not tuned: the followers' formation rms error along the path is measured in
+tests/flight_checks.py (FORMATION_RMS_BOUND leaves room for a loaded 2-core machine).  The 10 %-loss
+flight is the reproduce row's own, checked in test_kind.py.
 """
 
 from __future__ import annotations
